@@ -57,30 +57,85 @@ def _heap_pop(keys, ids, size):
 
 
 @njit(cache=True)
-def _best_open_parent(x, bwd_ptr, bwd_idx, bwd_cost, cost, status):
-    """Cheapest open y with an edge y -> x: (cost-to-come through it, backward-edge id or -1)."""
-    best = np.inf
-    best_e = -1
-    for e in range(bwd_ptr[x], bwd_ptr[x + 1]):
-        y = bwd_idx[e]
-        if status[y] == OPEN:
-            c = cost[y] + bwd_cost[e]
-            if c < best:
-                best = c
-                best_e = e
-    return best, best_e
+def _region_push(keys, edges, base, size, key, edge):
+    """Push (key, edge) on the binary min-heap stored at ``keys[base:base + size]``; returns the new size."""
+    i = size
+    keys[base + i] = key
+    edges[base + i] = edge
+    while i > 0:
+        p = (i - 1) >> 1
+        if keys[base + p] <= keys[base + i]:
+            break
+        keys[base + p], keys[base + i] = keys[base + i], keys[base + p]
+        edges[base + p], edges[base + i] = edges[base + i], edges[base + p]
+        i = p
+    return size + 1
 
 
 @njit(cache=True)
-def fmt_expand(fwd_ptr, fwd_idx, bwd_ptr, bwd_idx, bwd_cost, edge_state, cost, parent, status, is_goal,
-               heap_keys, heap_ids, counters, pending, max_expansions, inline, points, box_lo, box_hi):
+def _region_pop(keys, edges, base, size):
+    """Drop the top of the heap at ``keys[base:base + size]``; returns the new size."""
+    size -= 1
+    keys[base] = keys[base + size]
+    edges[base] = edges[base + size]
+    i = 0
+    while True:
+        left = 2 * i + 1
+        if left >= size:
+            break
+        c = left
+        if left + 1 < size and keys[base + left + 1] < keys[base + left]:
+            c = left + 1
+        if keys[base + i] <= keys[base + c]:
+            break
+        keys[base + c], keys[base + i] = keys[base + i], keys[base + c]
+        edges[base + c], edges[base + i] = edges[base + i], edges[base + c]
+        i = c
+    return size
+
+
+@njit(cache=True)
+def offer_edges(y, fwd_ptr, fwd_idx, fwd_cost, cost, status, cand_ptr, cand_key, cand_edge, cand_size):
+    """Node ``y`` has just opened: offer its edges y -> x to every unvisited x's candidate heap."""
+    for a in range(fwd_ptr[y], fwd_ptr[y + 1]):
+        x = fwd_idx[a]
+        if status[x] == UNVISITED:
+            cand_size[x] = _region_push(cand_key, cand_edge, cand_ptr[x], cand_size[x], cost[y] + fwd_cost[a], a)
+
+
+@njit(cache=True)
+def _best_open_parent(x, edge_src, status, cand_ptr, cand_key, cand_edge, cand_size):
+    """Cheapest open y with an edge y -> x: (cost-to-come through it, forward-edge id or -1).
+
+    x's candidate heap holds every edge offered by a node when it opened; closed
+    nodes never reopen, so their entries are dropped for good as they surface.
+    """
+    base = cand_ptr[x]
+    size = cand_size[x]
+    while size > 0 and status[edge_src[cand_edge[base]]] == CLOSED:
+        size = _region_pop(cand_key, cand_edge, base, size)
+    cand_size[x] = size
+    if size == 0:
+        return np.inf, -1
+    return cand_key[base], cand_edge[base]
+
+
+@njit(cache=True)
+def fmt_expand(fwd_ptr, fwd_idx, fwd_cost, edge_src, edge_state, cost, parent, status, is_goal,
+               heap_keys, heap_ids, cand_ptr, cand_key, cand_edge, cand_size, counters, pending, max_expansions,
+               inline, points, box_lo, box_hi):
     """Run FMT* expansions.
 
     ``counters`` holds [z, heap_size, expansions, inline edge checks]; ``pending``
-    receives backward-edge ids whose validity is needed. With ``inline`` set, straight
-    edges are checked here, exactly, against the boxes ``box_lo``/``box_hi`` in the
-    workspace coordinates ``points`` (n, k), and nothing is ever pending.
-    Returns (code, number of pending edges).
+    receives forward-edge ids whose validity is needed. Every unvisited node x
+    keeps a min-heap of the edges y -> x offered by open nodes y, keyed by
+    ``cost[y] + c(y, x)`` (the region ``cand_ptr[x] .. cand_ptr[x] + in-degree``
+    of ``cand_key``/``cand_edge``), so finding x's best open parent costs a heap
+    pop per closed node instead of a scan of all its neighbours: the work is
+    O(E log E) rather than the sum of squared degrees, which matters where
+    learned samples crowd. With ``inline`` set, straight edges are checked here,
+    exactly, against the boxes ``box_lo``/``box_hi`` in the workspace coordinates
+    ``points`` (n, k), and nothing is ever pending. Returns (code, number of pending edges).
     """
     z = counters[0]
     size = counters[1]
@@ -96,10 +151,10 @@ def fmt_expand(fwd_ptr, fwd_idx, bwd_ptr, bwd_idx, bwd_cost, edge_state, cost, p
             x = fwd_idx[a]
             if status[x] != UNVISITED:
                 continue
-            best, best_e = _best_open_parent(x, bwd_ptr, bwd_idx, bwd_cost, cost, status)
+            best, best_e = _best_open_parent(x, edge_src, status, cand_ptr, cand_key, cand_edge, cand_size)
             if best_e >= 0 and edge_state[best_e] == EDGE_UNKNOWN:
                 if inline:
-                    free = segment_free_one(points[bwd_idx[best_e]], points[x], box_lo, box_hi)
+                    free = segment_free_one(points[edge_src[best_e]], points[x], box_lo, box_hi)
                     edge_state[best_e] = EDGE_FREE if free else EDGE_BLOCKED
                     counters[3] += 1
                 else:
@@ -109,27 +164,29 @@ def fmt_expand(fwd_ptr, fwd_idx, bwd_ptr, bwd_idx, bwd_cost, edge_state, cost, p
             counters[0] = z
             counters[1] = size
             return NEED_CHECKS, n_pending
-        # pass 2: connect (all needed edges are known now)
+        # pass 2: connect (all needed edges are known now; the open set has not changed)
         new_start = size
         for a in range(fwd_ptr[z], fwd_ptr[z + 1]):
             x = fwd_idx[a]
             if status[x] != UNVISITED:
                 continue
-            best, best_e = _best_open_parent(x, bwd_ptr, bwd_idx, bwd_cost, cost, status)
+            best, best_e = _best_open_parent(x, edge_src, status, cand_ptr, cand_key, cand_edge, cand_size)
             if best_e >= 0 and edge_state[best_e] == EDGE_FREE:
                 cost[x] = best
-                parent[x] = bwd_idx[best_e]
+                parent[x] = edge_src[best_e]
                 # x joins H_new: mark after the loop so it is not a parent in this round
                 heap_ids[size] = x
                 heap_keys[size] = best
                 size += 1
-        # H <- (H ∪ H_new) \ {z}
+        # H <- (H ∪ H_new) \ {z}; each new open node offers its edges to the unvisited
         n_new = size - new_start
         size = new_start
         for k in range(n_new):
-            x = heap_ids[new_start + k]
+            status[heap_ids[new_start + k]] = OPEN
+        for k in range(n_new):
+            x = heap_ids[new_start + k]  # slots above ``size`` are not touched by the pushes
             key = heap_keys[new_start + k]
-            status[x] = OPEN
+            offer_edges(x, fwd_ptr, fwd_idx, fwd_cost, cost, status, cand_ptr, cand_key, cand_edge, cand_size)
             size = _heap_push(heap_keys, heap_ids, size, key, x)
         status[z] = CLOSED
         counters[2] += 1

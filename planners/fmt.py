@@ -7,9 +7,11 @@ then, is the single edge ``y -> x`` collision-checked. The search stops when
 ``z`` lies in the goal region (the path is then the cheapest in the graph that
 FMT* can see) or the open set empties (not solved).
 
-Neighbours come from the problem's connection model (forward sets for ``z``,
-backward sets for ``x``), so the same code is kinodynamic FMT* (Schmerling et
-al. 2015) on the double integrator. Radius: ``connection.radius(n, μ(X_free),
+Neighbours come from the problem's connection model (the forward sets of the
+cost-ball graph; an ``x`` finds its cheapest open parent in a min-heap of the
+edges its open in-neighbours offered it when they opened, which keeps the work
+O(E log E) where samples crowd), so the same code is kinodynamic FMT*
+(Schmerling et al. 2015) on the double integrator. Radius: ``connection.radius(n, μ(X_free),
 "fmt", eta)`` — for straight lines r_n = (1+η)·2·(1/d)^(1/d)·(μ(X_free)/ζ_d)^(1/d)·(log n/n)^(1/d)
 with μ(X_free) estimated from the sampler's acceptance rate; or a fixed
 ``radius``; or ``neighbors="knn"`` with k_n = (1+η)·2^d·e·(1+1/d)·log n.
@@ -112,10 +114,10 @@ class FMTStar(Planner):
         else:
             used_radius = self.radius or conn.radius(n, self._free_measure(), "fmt", self.eta)
             fwd = conn.neighbor_graph(states, used_radius)
-        bwd = fwd if conn.symmetric else fwd.transpose()
         split["neighbors_s"] = time.perf_counter() - t
 
-        edge_state = np.zeros(bwd.n_edges, dtype=np.int8)
+        edge_src = fwd.sources()
+        edge_state = np.zeros(fwd.n_edges, dtype=np.int8)
         eager = self.lazy is False
         motion = problem.motion
         inline = not eager and isinstance(motion, SegmentBoxValidator)
@@ -126,9 +128,9 @@ class FMTStar(Planner):
         else:
             points, box_lo, box_hi = np.zeros((1, 1)), np.zeros((0, 1)), np.zeros((0, 1))
         t_check = 0.0
-        if eager and bwd.n_edges:
+        if eager and fwd.n_edges:
             t = time.perf_counter()
-            edge_state[:] = self._check_edges(states, bwd, np.arange(bwd.n_edges))
+            edge_state[:] = self._check_edges(states, fwd, edge_src, np.arange(fwd.n_edges))
             t_check += time.perf_counter() - t
 
         t_search = time.perf_counter()
@@ -139,18 +141,25 @@ class FMTStar(Planner):
         status[0] = K.OPEN
         heap_keys = np.zeros(n + 1)
         heap_ids = np.zeros(n + 1, dtype=np.int64)
+        # candidate parents of each node: a heap region as long as its in-degree
+        cand_ptr = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(np.bincount(fwd.indices, minlength=n), out=cand_ptr[1:])
+        cand_key = np.zeros(fwd.n_edges)
+        cand_edge = np.zeros(fwd.n_edges, dtype=np.int64)
+        cand_size = np.zeros(n, dtype=np.int64)
+        K.offer_edges(0, fwd.indptr, fwd.indices, fwd.costs, cost, status, cand_ptr, cand_key, cand_edge, cand_size)
         counters = np.array([0, 0, 0, 0], dtype=np.int64)
         max_degree = int(np.diff(fwd.indptr).max()) if n else 0
         pending = np.zeros(max(max_degree, 1), dtype=np.int64)
         code = K.PAUSED
         while True:
-            code, n_pending = K.fmt_expand(fwd.indptr, fwd.indices, bwd.indptr, bwd.indices, bwd.costs, edge_state, cost,
-                                           parent, status, is_goal, heap_keys, heap_ids, counters, pending, 256,
-                                           inline, points, box_lo, box_hi)
+            code, n_pending = K.fmt_expand(fwd.indptr, fwd.indices, fwd.costs, edge_src, edge_state, cost, parent,
+                                           status, is_goal, heap_keys, heap_ids, cand_ptr, cand_key, cand_edge,
+                                           cand_size, counters, pending, 256, inline, points, box_lo, box_hi)
             if code == K.NEED_CHECKS:
                 t = time.perf_counter()
                 ids = pending[:n_pending].copy()
-                edge_state[ids] = self._check_edges(states, bwd, ids)
+                edge_state[ids] = self._check_edges(states, fwd, edge_src, ids)
                 t_check += time.perf_counter() - t
             elif code != K.PAUSED:
                 break
@@ -181,9 +190,9 @@ class FMTStar(Planner):
 
         return knn_count(n, self.problem.dim, self.eta)
 
-    def _check_edges(self, states, bwd, ids) -> np.ndarray:
-        """Check backward edges ``ids`` (y -> x); returns edge states (FREE/BLOCKED) as int8."""
-        x = bwd.sources()[ids]
-        y = bwd.indices[ids]
+    def _check_edges(self, states, fwd, edge_src, ids) -> np.ndarray:
+        """Check forward edges ``ids`` (y -> x); returns edge states (FREE/BLOCKED) as int8."""
+        y = edge_src[ids]
+        x = fwd.indices[ids]
         ok = self.problem.check_motions(states[y], states[x])
         return np.where(ok, K.EDGE_FREE, K.EDGE_BLOCKED).astype(np.int8)

@@ -84,3 +84,58 @@ def test_bad_config():
         FMTStar(problem).solve(n_samples=0)
     with pytest.raises(InvalidInput, match="problem"):
         FMTStar("not a problem")
+
+
+def _reference_fmt(problem, states, radius):
+    """FMT* exactly as the paper writes it, in plain Python: scan every neighbour of x for its best open parent."""
+    n = states.shape[0]
+    conn = problem.connection
+    c = np.full((n, n), np.inf)
+    for i in range(n):
+        c[i] = conn.costs(np.repeat(states[i][None], n, 0), states)
+    np.fill_diagonal(c, np.inf)
+    near = c <= radius
+    is_goal = problem.goal.contains(states)
+    cost = np.full(n, np.inf)
+    cost[0] = 0.0
+    unvisited, open_, closed = set(range(1, n)), {0}, set()
+    z = 0
+    while not is_goal[z]:
+        new = {}
+        for x in [x for x in np.flatnonzero(near[z]) if x in unvisited]:
+            ys = [y for y in open_ if near[y, x]]
+            y = min(ys, key=lambda y: cost[y] + c[y, x])
+            if problem.check_motions(states[y][None], states[x][None])[0]:
+                new[x] = cost[y] + c[y, x]
+        for x, v in new.items():
+            cost[x] = v
+            unvisited.discard(x)
+            open_.add(x)
+        open_.discard(z)
+        closed.add(z)
+        if not open_:
+            return np.inf
+        z = min(open_, key=lambda i: cost[i])
+    return cost[z]
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_heap_search_matches_a_plain_scan_of_the_paper_algorithm(seed):
+    """The kernel's per-node candidate heaps must find the same tree cost as the textbook scan."""
+    from planners.samplers.base import Sampler
+
+    problem = random_box_world(2, 100 + seed).to_problem()
+    states = FMTStar(problem, seed=seed).solve(n_samples=250).info["nodes"]
+
+    class Fixed(Sampler):
+        dim = 2
+
+        def sample(self, k):
+            return states[1:k + 1]
+
+    radius = 0.2
+    r = FMTStar(problem, Fixed(), seed=seed, radius=radius).solve(n_samples=250)
+    assert np.array_equal(r.info["nodes"], states)
+    expected = _reference_fmt(problem, states, radius)
+    assert np.isfinite(expected)
+    assert (r.cost if r.success else np.inf) == pytest.approx(expected, rel=1e-12)
