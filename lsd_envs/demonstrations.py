@@ -39,6 +39,18 @@ about 14 s per problem (three runs) against 1 s at N = 1000 — keep the default
 N there if time allows. Many of its problems (start and goal in the same room)
 are solved by the direct start-to-goal trajectory, which every run finds.
 
+**Bootstrapped demonstrations.** ``sampler="learned:0.5"`` with ``model=DIR``
+(``lsd generate --sampler learned:0.5 --model DIR``) plans every run with an
+earlier model's λ-mixture instead of uniform samples, run ``r``'s learned and
+uniform parts seeded from ``run_seed(seed, r)`` as in ``lsd evaluate``. The
+uniform share keeps FMT*'s guarantees, and where uniform sampling at a
+affordable N leaves solutions far from optimal (the double integrator's) the
+mixture's are much cheaper at equal N, so a model trained on them is sharper:
+one round of expert iteration. The manifest records the sampler and the
+model's sha256 among the settings (a uniform dataset's settings, and digest,
+are what they were before this option existed). Use training seeds only:
+never the problems a model is evaluated on.
+
 **States.** ``K = states_per_problem`` (default 50) states per solved problem,
 spread evenly along the solution, both ends included (phases
 ``linspace(0, 1, K)``; K = 1 takes the midpoint):
@@ -150,7 +162,9 @@ _TEMP_RE = re.compile(r"^\.(shard-\d{5,}\.npz|manifest\.json)\..+\.tmp$")  # lef
 _ZIP_TIME = (1980, 1, 1, 0, 0, 0)
 #: settings that define a dataset's content (a resume must match them all)
 _SETTING_KEYS = ("env_id", "env_kwargs", "first_seed", "n_problems", "planner", "n_samples", "runs",
-                 "states_per_problem", "shard_size", "store_paths")
+                 "states_per_problem", "shard_size", "store_paths", "sampler", "model_sha256")
+#: what a manifest written before a setting existed means by it
+_SETTING_DEFAULTS = {"sampler": "uniform", "model_sha256": None}
 
 
 def shard_name(index: int) -> str:
@@ -257,10 +271,30 @@ def _env(env_id: str, env_kwargs: dict):
     return cache[key]
 
 
+def _run_sampler(spec_text: str, model_dir: str | None, env, seed: int):
+    """The sampler of one demonstration run: None (the planner's uniform default) or the spec's sampler."""
+    if spec_text == "uniform":
+        return None
+    from wrappers.evaluation import SamplerSpec, _load_model, build_sampler
+
+    model = None
+    if model_dir is not None:
+        import torch
+
+        torch.set_num_threads(1)  # small decoder batches; the parallelism is over problems
+        model = _load_model(model_dir)[0]
+    return build_sampler(SamplerSpec.parse(spec_text), env, model, seed=seed)
+
+
 def solve_demonstration(env_id: str, env_kwargs: dict, seed: int, planner: str = "fmt",
                         n_samples: int = DEFAULT_SAMPLES, runs: int = DEFAULT_RUNS,
-                        states_per_problem: int = DEFAULT_STATES) -> dict:
+                        states_per_problem: int = DEFAULT_STATES, sampler: str = "uniform",
+                        model: str | None = None) -> dict:
     """Solve the problem of ``seed`` (best of ``runs``) and spread states along the solution.
+
+    ``sampler`` is a sampler spec of ``lsd evaluate`` (``uniform``, ``hybrid``,
+    ``learned:λ``; a learned one needs the ``model`` folder): bootstrapped
+    demonstrations, planned with an earlier model's λ-mixture.
 
     Returns a dict: ``seed``, ``solved``, ``cost``, ``run_costs`` (runs,),
     ``x`` (K, d) float32 (0 rows when unsolved), ``phase`` (K,), ``y`` (y_dim,)
@@ -277,7 +311,8 @@ def solve_demonstration(env_id: str, env_kwargs: dict, seed: int, planner: str =
     run_costs = np.full(runs, np.inf)
     best = None
     for r in range(runs):
-        result = cls(problem, seed=run_seed(seed, r)).solve(n_samples=n_samples)
+        rs = run_seed(seed, r)
+        result = cls(problem, _run_sampler(sampler, model, env, rs), seed=rs).solve(n_samples=n_samples)
         if result.success:
             run_costs[r] = result.cost
             if best is None or result.cost < best.cost:
@@ -567,7 +602,9 @@ def _new_manifest(settings: dict, env, n_shards: int) -> dict:
         "seeds": {"first": st["first_seed"], "count": st["n_problems"],
                   "rule": "problem i is env.reset(seed=first + i); run r of a problem seeds its sampler "
                           "with SeedSequence([seed, r])"},
-        "recipe": f"best of {runs} {st['planner']} runs with n_samples={st['n_samples']}; "
+        "recipe": f"best of {runs} {st['planner']} runs with n_samples={st['n_samples']}"
+                  + (f" and sampler {st['sampler']} (model sha256 {st['model_sha256']})"
+                     if st.get("sampler", "uniform") != "uniform" else "") + "; "
                   f"{st['states_per_problem']} states "
                   "spread evenly along the solution (arc length, or time for trajectory models)",
         "software": _software(),
@@ -600,7 +637,8 @@ def generate_dataset(out, env_id: str, n_problems: int, *, first_seed: int = 0, 
                      states_per_problem: int = DEFAULT_STATES, shard_size: int = DEFAULT_SHARD_SIZE,
                      env_kwargs: dict | None = None, store_paths: bool = True, workers: int | None = 1,
                      scheduler=None, overwrite: bool = False, progress: bool = True,
-                     on_shard: Callable[[dict], None] | None = None) -> dict:
+                     on_shard: Callable[[dict], None] | None = None, sampler: str = "uniform",
+                     model: str | os.PathLike | None = None) -> dict:
     """Make (or resume) a demonstration dataset in ``out``; see the module docstring.
 
     Args:
@@ -620,6 +658,11 @@ def generate_dataset(out, env_id: str, n_problems: int, *, first_seed: int = 0, 
         overwrite: discard what ``out`` holds (manifest and shards) and start afresh.
         progress: show a tqdm bar (problems/s, ETA) on stderr.
         on_shard: called with each shard's manifest entry once it is recorded.
+        sampler: the planner's sampler, a spec as ``lsd evaluate --samplers`` spells it:
+            ``uniform`` (default), ``hybrid`` or ``learned:λ`` — *bootstrapped*
+            demonstrations, planned with an earlier model's λ-mixture (whose uniform
+            share keeps FMT*'s guarantees); the manifest records the model's sha256.
+        model: the model folder a learned sampler needs (``lsd train --out``).
 
     Returns:
         The manifest (as written to ``out/manifest.json``).
@@ -634,6 +677,7 @@ def generate_dataset(out, env_id: str, n_problems: int, *, first_seed: int = 0, 
     _validate(env_id, n_problems, first_seed, planner, n_samples, runs, states_per_problem, shard_size, env_kwargs,
               workers)
     env_kwargs = dict(env_kwargs)
+    sampler, model, model_sha = _check_sampler(sampler, model, env_id, env_kwargs, first_seed)
     if scheduler is not None and workers not in (None, 1):
         raise InvalidInput("workers", "to be left out when a Dask scheduler is given", workers)
     workers = int(workers or os.cpu_count() or 1)
@@ -643,16 +687,43 @@ def generate_dataset(out, env_id: str, n_problems: int, *, first_seed: int = 0, 
     directory.mkdir(parents=True, exist_ok=True)
     with _DirectoryLock(directory):
         return _generate(directory, env_id, n_problems, first_seed, planner, n_samples, runs, states_per_problem,
-                         shard_size, env_kwargs, store_paths, workers, scheduler, overwrite, progress, on_shard)
+                         shard_size, env_kwargs, store_paths, workers, scheduler, overwrite, progress, on_shard,
+                         sampler, model, model_sha)
+
+
+def _check_sampler(sampler, model, env_id: str, env_kwargs: dict, first_seed: int):
+    """Validate the demonstration sampler; returns (spec text, model folder or None, model sha256 or None)."""
+    from wrappers.evaluation import SamplerSpec
+
+    if not isinstance(sampler, str):
+        raise InvalidInput("sampler", "a sampler spec string such as 'uniform' or 'learned:0.5'", sampler)
+    spec = SamplerSpec.parse(sampler)
+    if spec.kind != "learned":
+        if model is not None:
+            raise InvalidInput("model", f"to be left out for sampler {sampler!r} (only learned samplers use one)",
+                               str(model))
+        return spec.text, None, None
+    if model is None:
+        raise InvalidInput("model", f"a model folder (sampler {sampler!r} is learned)", None)
+    from wrappers.evaluation import EvalConfig, _check_model, _load_model
+
+    model = str(model)
+    _check_model(EvalConfig(env_id=env_id, samplers=[spec.text], budgets=[1], model=model, first_seed=first_seed,
+                            env_kwargs=env_kwargs))
+    return spec.text, model, _load_model(model)[1]["tensors"]["sha256"]
 
 
 def _generate(directory, env_id, n_problems, first_seed, planner, n_samples, runs, states_per_problem, shard_size,
-              env_kwargs, store_paths, workers, scheduler, overwrite, progress, on_shard) -> dict:
+              env_kwargs, store_paths, workers, scheduler, overwrite, progress, on_shard, sampler, model,
+              model_sha) -> dict:
     """The body of :func:`generate_dataset`, arguments validated, ``directory`` locked."""
     settings = {"format_version": FORMAT_VERSION, "env_id": env_id, "env_kwargs": env_kwargs,
                 "first_seed": int(first_seed), "n_problems": int(n_problems), "planner": planner,
                 "n_samples": int(n_samples), "runs": int(runs), "states_per_problem": int(states_per_problem),
                 "shard_size": int(shard_size), "store_paths": bool(store_paths)}
+    if sampler != "uniform":  # uniform datasets keep the settings (and digest) they always had
+        settings.update(sampler=sampler, model_sha256=model_sha)
+    settings_full = {**_SETTING_DEFAULTS, **settings}
 
     try:
         manifest = _read_manifest(directory)
@@ -662,9 +733,10 @@ def _generate(directory, env_id, n_problems, first_seed, planner, n_samples, run
         manifest = None
     if manifest is not None and not overwrite:
         old = manifest.get("settings", {})
-        diff = [k for k in _SETTING_KEYS if old.get(k) != settings[k]]
+        before = {k: old.get(k, _SETTING_DEFAULTS.get(k)) for k in _SETTING_KEYS}
+        diff = [k for k in _SETTING_KEYS if before[k] != settings_full[k]]
         if diff:
-            detail = "; ".join(f"{k}: {old.get(k)!r} there, {settings[k]!r} now" for k in diff)
+            detail = "; ".join(f"{k}: {before[k]!r} there, {settings_full[k]!r} now" for k in diff)
             raise DatasetError(f"{directory / MANIFEST}: holds a dataset made with other settings ({detail}); "
                                "pass --overwrite (overwrite=True) to replace it, or choose another folder")
     if overwrite or manifest is None:
@@ -702,7 +774,7 @@ def _generate(directory, env_id, n_problems, first_seed, planner, n_samples, run
         return range(lo, min(lo + shard_size, first_seed + n_problems))
 
     pending = [i for i in range(n_shards) if i not in done]
-    jobs = [(env_id, env_kwargs, s, planner, n_samples, runs, states_per_problem) for i in pending
+    jobs = [(env_id, env_kwargs, s, planner, n_samples, runs, states_per_problem, sampler, model) for i in pending
             for s in shard_seeds(i)]
     if not jobs:
         return manifest

@@ -85,6 +85,18 @@ class Planner(ABC):
             states.append(cand)
         return np.concatenate(states)
 
+    def _radius_count(self, n_nodes: int, n_sampled: int) -> int:
+        """The ``n`` of the radius formulas for a graph of ``n_nodes`` nodes, ``n_sampled`` of them from the sampler.
+
+        Only the sampler's uniform states count (``sampler.coverage_samples``: (1 − λ)N
+        for the λ-mixture, as the paper's guarantees need); a sampler that does not
+        say, or has no uniform share, counts every state.
+        """
+        cov = getattr(self.sampler, "coverage_samples", None)
+        if cov is None or cov < 1:
+            return n_nodes
+        return n_nodes - n_sampled + int(min(cov, n_sampled))
+
     def _free_measure(self) -> float:
         """μ(X_free): from the sampler's own estimate (the uniform rejection rate) when it has one,
         else from the problem's Monte-Carlo estimate (learned samplers say nothing about it)."""

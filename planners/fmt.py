@@ -112,7 +112,8 @@ class FMTStar(Planner):
             fwd = conn.neighbor_graph_knn(states, kk)
             used_radius = float("nan")
         else:
-            used_radius = self.radius or conn.radius(n, self._free_measure(), "fmt", self.eta)
+            n_radius = self._radius_count(n, samples.shape[0])
+            used_radius = self.radius or conn.radius(n_radius, self._free_measure(), "fmt", self.eta)
             fwd = conn.neighbor_graph(states, used_radius)
         split["neighbors_s"] = time.perf_counter() - t
 

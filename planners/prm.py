@@ -96,7 +96,7 @@ class PRMStar(Planner):
                 batch = max(batch, samples.shape[0])  # the roadmap doubles each round
             samples = np.concatenate([samples, np.asarray(self.sampler.sample(k), dtype=np.float64)])
             states = np.concatenate([fixed, goal_states, samples])
-            cost, path = self._search(states, checked)
+            cost, path = self._search(states, checked, samples.shape[0])
             if cost < best_cost:
                 best_cost, best_path = cost, path
             trace.append([samples.shape[0], budget.elapsed(), best_cost])
@@ -112,14 +112,14 @@ class PRMStar(Planner):
         self.last_result = result
         return result
 
-    def _search(self, states: np.ndarray, checked: dict) -> tuple[float, np.ndarray | None]:
+    def _search(self, states: np.ndarray, checked: dict, n_sampled: int) -> tuple[float, np.ndarray | None]:
         """Build the roadmap over ``states`` (start first), check new edges, run Dijkstra."""
         problem, conn = self.problem, self.problem.connection
         n = states.shape[0]
         if self.neighbors == "knn":
             graph = conn.neighbor_graph_knn(states, knn_count(n, problem.dim, self.eta))
         else:
-            r = self.radius or conn.radius(n, self._free_measure(), "prm", self.eta)
+            r = self.radius or conn.radius(self._radius_count(n, n_sampled), self._free_measure(), "prm", self.eta)
             graph = conn.neighbor_graph(states, r)
         src, dst = graph.sources(), graph.indices
         # node ids are stable across batches (start, goal states, then samples in draw order),

@@ -37,6 +37,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help=f"problems per shard (default {DEFAULT_SHARD_SIZE})")
     parser.add_argument("--env-kwargs", default="{}", metavar="JSON", help="keyword arguments for gym.make, as JSON")
     parser.add_argument("--no-paths", action="store_true", help="do not keep the solution waypoints")
+    parser.add_argument("--sampler", default="uniform", metavar="SPEC",
+                        help="the planner's sampler: uniform (default), hybrid, or learned:λ with --model "
+                             "(bootstrapped demonstrations from an earlier model's λ-mixture)")
+    parser.add_argument("--model", metavar="MODEL_DIR", help="model folder for a learned --sampler")
     backend = parser.add_mutually_exclusive_group()
     backend.add_argument("--workers", type=int, default=None, metavar="W",
                          help=f"local worker processes (default: all {os.cpu_count()} cores)")
@@ -68,7 +72,7 @@ def run(args) -> int:
         n_samples=args.samples, runs=args.runs, states_per_problem=args.states_per_problem,
         shard_size=args.shard_size, env_kwargs=env_kwargs, store_paths=not args.no_paths,
         workers=None if args.scheduler else args.workers, scheduler=args.scheduler, overwrite=args.overwrite,
-        progress=not args.no_progress)
+        progress=not args.no_progress, sampler=args.sampler, model=args.model)
     c = manifest["counts"]
     print(f"{args.out}: {c['problems_done']} problems ({c['solved']} solved, {c['unsolved']} unsolved), "
           f"{c['rows']} rows in {c['shards_done']} shards ({time.perf_counter() - t0:.1f} s)")

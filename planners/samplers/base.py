@@ -55,6 +55,17 @@ class Sampler(ABC):
         """Estimate of μ(X_free)/μ(X) from this sampler's draws, or None when its draws say nothing about it."""
         return None
 
+    @property
+    def coverage_samples(self) -> int | None:
+        """How many of the states returned since ``reset`` are uniform over the free space.
+
+        Planners read it as the ``n`` of their connection-radius formulas: the
+        completeness and asymptotic-optimality arguments hold for the uniform
+        states alone (Ichter et al. 2018: "adjusting any references to n to
+        (1 − λ)N"). None (the default) means: count every returned state.
+        """
+        return None
+
     def get_params(self) -> dict:
         """The sampler's configuration, for logs."""
         return {"type": type(self).__name__}

@@ -96,6 +96,11 @@ class MixtureSampler(Sampler):
         return out
 
     @property
+    def coverage_samples(self) -> int | None:
+        """The auxiliary (uniform) part's count: (1 − λ)N, the n of the planners' radius formulas."""
+        return getattr(self.auxiliary, "coverage_samples", None)
+
+    @property
     def free_fraction(self) -> float | None:
         """The auxiliary (uniform) part's estimate of μ(X_free)/μ(X), if it has one."""
         return getattr(self.auxiliary, "free_fraction", None)

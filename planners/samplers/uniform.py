@@ -29,6 +29,11 @@ class UniformSampler(Sampler):
         super().__init__(rng)
         self.problem = problem
         self.dim = problem.dim
+        self.returned = 0
+
+    def reset(self, seed: RngLike = None) -> None:
+        super().reset(seed)
+        self.returned = 0
 
     def sample(self, n: int) -> np.ndarray:
         space = self.problem.space
@@ -36,9 +41,15 @@ class UniformSampler(Sampler):
                                               what="UniformSampler")
         self.drawn += drawn
         self.accepted += valid
+        self.returned += int(n)
         return states.reshape(-1, self.dim)
 
     @property
     def free_fraction(self) -> float | None:
         """The acceptance rate of the rejection step: an unbiased estimate of μ(X_free)/μ(X)."""
         return self.accepted / self.drawn if self.drawn else None
+
+    @property
+    def coverage_samples(self) -> int:
+        """Every state is uniform: the number returned since ``reset``."""
+        return self.returned

@@ -2,6 +2,7 @@
 
 import json
 import shutil
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -267,3 +268,76 @@ def test_demonstration_states_checks_its_input(empty_problem):
         demonstration_states(empty_problem, np.zeros((3, 2)), 0)
     x, phase, _ = demonstration_states(empty_problem, np.array([[0.1, 0.1], [0.9, 0.1]]), 1)
     assert np.allclose(x, [[0.5, 0.1]]) and phase.tolist() == [0.5]
+
+
+# ------------------------------------------------------------------ bootstrapped demonstrations
+SHIPPED_GEO2D = Path(__file__).resolve().parents[2] / "models" / "geometric2d"
+
+
+@pytest.mark.skipif(not (SHIPPED_GEO2D / "config.json").exists(), reason="shipped model not in this checkout")
+def test_bootstrapped_demonstrations_record_the_model_and_refuse_a_different_one(tmp_path):
+    pytest.importorskip("torch")
+    from wrappers.model_io import load_model
+
+    out = tmp_path / "boot"
+    manifest = generate_dataset(out, "lsd/Geometric2D-v0", 4, n_samples=300, runs=1, states_per_problem=5,
+                                progress=False, sampler="learned:0.5", model=SHIPPED_GEO2D)
+    sha = load_model(SHIPPED_GEO2D)[1]["tensors"]["sha256"]
+    assert manifest["settings"]["sampler"] == "learned:0.5"
+    assert manifest["settings"]["model_sha256"] == sha
+    assert "learned:0.5" in manifest["recipe"] and sha in manifest["recipe"]
+    x, y, meta = load_dataset(out)
+    assert x.shape == (20, 2) and y.shape == (20, 125)
+    # the same call again is a resume (nothing recomputed); uniform against it is a settings clash
+    again = generate_dataset(out, "lsd/Geometric2D-v0", 4, n_samples=300, runs=1, states_per_problem=5,
+                             progress=False, sampler="learned:0.5", model=SHIPPED_GEO2D)
+    assert again["dataset_sha256"] == manifest["dataset_sha256"]
+    with pytest.raises(DatasetError, match="sampler"):
+        generate_dataset(out, "lsd/Geometric2D-v0", 4, n_samples=300, runs=1, states_per_problem=5, progress=False)
+
+
+def test_bootstrapped_runs_plan_with_the_learned_mixture(tmp_path, monkeypatch):
+    """The learned spec reaches the planner: its sampler is a λ-mixture, seeded per run."""
+    pytest.importorskip("torch")
+    from planners.samplers import MixtureSampler
+    from lsd_envs import demonstrations as demo
+
+    seen = []
+    real = demo._run_sampler
+
+    def spy(spec, model, env, seed):
+        sampler = real(spec, model, env, seed)
+        seen.append((type(sampler), seed))
+        return sampler
+
+    monkeypatch.setattr(demo, "_run_sampler", spy)
+    if not (SHIPPED_GEO2D / "config.json").exists():
+        pytest.skip("shipped model not in this checkout")
+    rec = demo.solve_demonstration("lsd/Geometric2D-v0", {}, 7, n_samples=200, runs=2, states_per_problem=3,
+                                   sampler="learned:0.5", model=str(SHIPPED_GEO2D))
+    assert rec["solved"]
+    assert [s for s, _ in seen] == [MixtureSampler, MixtureSampler]
+    assert [seed for _, seed in seen] == [demo.run_seed(7, 0), demo.run_seed(7, 1)]
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"sampler": "learned:0.5"}, "model"),
+    ({"sampler": "uniform", "model": "models/geometric2d"}, "model"),
+    ({"sampler": "learned:2"}, "samplers"),
+    ({"sampler": 3}, "sampler"),
+])
+def test_bad_demonstration_samplers_raise(tmp_path, kwargs, match):
+    with pytest.raises(InvalidInput, match=match):
+        generate_dataset(tmp_path / "d", "lsd/Geometric2D-v0", 2, n_samples=100, runs=1, progress=False, **kwargs)
+
+
+def test_a_model_of_another_env_is_refused_for_bootstrapping(tmp_path):
+    pytest.importorskip("torch")
+    other = SHIPPED_GEO2D.parent / "narrow_passage"
+    if not (other / "config.json").exists():
+        pytest.skip("shipped model not in this checkout")
+    from planners.errors import ModelFileError
+
+    with pytest.raises(ModelFileError, match="NarrowPassage"):
+        generate_dataset(tmp_path / "d", "lsd/Geometric2D-v0", 2, n_samples=100, runs=1, progress=False,
+                         sampler="learned:0.5", model=other)

@@ -74,3 +74,30 @@ def test_planners_accept_any_sampler(corridor):
     for sampler in (HybridSampler(corridor), MixtureSampler(HybridSampler(corridor), UniformSampler(corridor))):
         r = FMTStar(corridor, sampler, seed=0).solve(n_samples=800)
         assert r.success
+
+
+def test_the_radius_counts_only_the_uniform_share_of_a_mixture(wall_problem):
+    """Paper, Sec. IV: the guarantees hold with n read as (1 − λ)N, the uniform samples."""
+    from planners.fmt import FMTStar
+    from planners.samplers import MixtureSampler, UniformSampler
+
+    uni = UniformSampler(wall_problem, rng=0)
+    uni.sample(30)
+    assert uni.coverage_samples == 30
+    uni.reset(1)
+    assert uni.coverage_samples == 0
+    mix = MixtureSampler(UniformSampler(wall_problem, rng=1), UniformSampler(wall_problem, rng=2), lam=0.75)
+    mix.reset(3)
+    mix.sample(400)
+    assert mix.coverage_samples == 100
+    planner = FMTStar(wall_problem, mix, seed=4)
+    result = planner.solve(400)
+    fixed = result.n_used - 400
+    free = planner._free_measure()
+    conn = wall_problem.connection
+    assert result.info["radius"] == pytest.approx(conn.radius(100 + fixed, free, "fmt", conn.default_eta))
+    assert result.info["radius"] > conn.radius(400 + fixed, free, "fmt", conn.default_eta)
+    # all-learned (λ = 1) has no uniform share: every state counts
+    only = MixtureSampler(UniformSampler(wall_problem, rng=1), UniformSampler(wall_problem, rng=2), lam=1.0)
+    r1 = FMTStar(wall_problem, only, seed=4).solve(400)
+    assert r1.info["radius"] == pytest.approx(conn.radius(400 + fixed, free, "fmt", conn.default_eta), rel=0.05)
