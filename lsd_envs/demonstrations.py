@@ -35,9 +35,13 @@ narrower than about 0.01 between cubes (one is 1e-4 wide), which no sampler
 at these N finds; FMT* at 16000 has the same tail. lsd/NarrowPassage-v0 (6-D
 double integrator) is harder: on 8 problems best-of-3 at N = 1000 is 7.8 %
 (median 1.5 %, worst 30 %) above best-of-3 at N = 4000, and N = 4000 costs
-about 14 s per problem (three runs) against 1 s at N = 1000 — keep the default
-N there if time allows. Many of its problems (start and goal in the same room)
-are solved by the direct start-to-goal trajectory, which every run finds.
+about 14 s per problem (three runs) against 1 s at N = 1000. Uniform sampling
+is a poor teacher there: one run at N = 2000 is ~50% above the best cost known
+for the problem, while the bootstrapped recipe below (two runs at N = 500 with
+a previous model's λ-mixture, two rounds) is 1.5% above it at a third of the
+time (benchmarks/RESULTS.md, section 3). Many of its problems (start and goal
+in the same room) are solved by the direct start-to-goal trajectory, which
+every run finds.
 
 **Bootstrapped demonstrations.** ``sampler="learned:0.5"`` with ``model=DIR``
 (``lsd generate --sampler learned:0.5 --model DIR``) plans every run with an

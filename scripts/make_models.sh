@@ -1,19 +1,33 @@
 #!/usr/bin/env bash
-# Regenerate the shipped models from scratch: demonstrations -> training.
+# Regenerate the shipped models from scratch: demonstrations -> training (-> bootstrapped demonstrations -> training).
 # Run from the repository root in an environment with the project installed (`pip install -e ".[learn]"`).
-# Measured on the 2-core development machine: Geometric2D data ~100 s, NarrowPassage data ~15 min,
-# each training ~5-10 min (see benchmarks/RESULTS.md for the figures of the shipped run).
+# Intermediate models go to data/models/ (not shipped). Wall times measured on the 2-core development machine
+# are in benchmarks/RESULTS.md section 3.
 set -euo pipefail
 WORKERS=${WORKERS:-2}
 
-# Geometric2D: 2000 problems (seeds 0..1999), best of 3 FMT* runs at N = 4000, 50 states each (~100k rows)
-lsd generate --env lsd/Geometric2D-v0 --problems 2000 --out data/geo2d --workers "$WORKERS"
-lsd train --env lsd/Geometric2D-v0 --data data/geo2d --out models/geometric2d --steps 20000 --threads 1
+# --- Geometric2D: 10000 problems (seeds 0..9999), best of 3 FMT* runs at N = 4000, 50 states each (~500k rows)
+lsd generate --env lsd/Geometric2D-v0 --problems 10000 --out data/geo2d_10k --workers "$WORKERS"
+lsd train --env lsd/Geometric2D-v0 --data data/geo2d_10k --out models/geometric2d \
+    --steps 20000 --lr 1e-3 --beta 1e-3 --threads 1
 
-# NarrowPassage: 2000 problems, one FMT* run at N = 2000, 50 states each evenly in time (~100k rows)
+# --- NarrowPassage: the paper's iterative retraining (uniform-sampling solutions of the double integrator are
+# far from optimal, so each round plans its demonstrations with the previous round's learned mixture).
+# Round 0: 2000 problems, one uniform FMT* run at N = 2000, 50 states each evenly in time.
 lsd generate --env lsd/NarrowPassage-v0 --problems 2000 --out data/narrow_passage --samples 2000 --runs 1 --workers "$WORKERS"
-lsd train --env lsd/NarrowPassage-v0 --data data/narrow_passage --out models/narrow_passage --steps 20000 --threads 1
+lsd train --env lsd/NarrowPassage-v0 --data data/narrow_passage --out data/models/np_round0 --steps 20000 --threads 1
+# Round 1: the same 2000 problems, best of 2 runs at N = 500 with round 0's learned:0.5 mixture.
+lsd generate --env lsd/NarrowPassage-v0 --problems 2000 --out data/np_boot1 --samples 500 --runs 2 \
+    --sampler learned:0.5 --model data/models/np_round0 --workers "$WORKERS"
+lsd train --env lsd/NarrowPassage-v0 --data data/np_boot1 --out data/models/np_round1 \
+    --steps 20000 --lr 1e-3 --beta 1e-3 --recon-weights auto --threads 1
+# Round 2 (shipped): 4000 problems (seeds 0..3999), best of 2 runs at N = 500 with round 1's mixture.
+lsd generate --env lsd/NarrowPassage-v0 --problems 4000 --out data/np_boot2 --samples 500 --runs 2 \
+    --sampler learned:0.5 --model data/models/np_round1 --workers "$WORKERS"
+lsd train --env lsd/NarrowPassage-v0 --data data/np_boot2 --out models/narrow_passage \
+    --steps 10000 --lr 1e-3 --beta 2e-3 --recon-weights auto --threads 1
 
 # the shipped folders keep only the model and its training record (checkpoints are not shipped)
 rm -rf models/geometric2d/checkpoints models/narrow_passage/checkpoints
-for d in data/geo2d data/narrow_passage; do cp "$d/manifest.json" "models/$(basename "${d/geo2d/geometric2d}")/data_manifest.json"; done
+cp data/geo2d_10k/manifest.json models/geometric2d/data_manifest.json
+cp data/np_boot2/manifest.json models/narrow_passage/data_manifest.json

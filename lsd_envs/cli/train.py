@@ -39,7 +39,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--steps", type=int, default=20_000, help="Adam steps (default 20000; the paper ran 500k)")
     parser.add_argument("--beta", type=float, default=1e-3, help="KL weight β (default 1e-3; reference 4e-4)")
     parser.add_argument("--batch-size", type=int, default=256)
-    parser.add_argument("--lr", type=float, default=1e-4)
+    parser.add_argument("--lr", type=float, default=1e-3,
+                        help="Adam learning rate (default 1e-3: the held-out loss settles within the default "
+                             "20k steps; the reference ran 1e-4 for 500k)")
     parser.add_argument("--latent-dim", type=int, default=3)
     parser.add_argument("--hidden", default="512,512", help="hidden widths (default 512,512)")
     parser.add_argument("--dropout", type=float, default=0.0)

@@ -341,3 +341,17 @@ def test_a_model_of_another_env_is_refused_for_bootstrapping(tmp_path):
     with pytest.raises(ModelFileError, match="NarrowPassage"):
         generate_dataset(tmp_path / "d", "lsd/Geometric2D-v0", 2, n_samples=100, runs=1, progress=False,
                          sampler="learned:0.5", model=other)
+
+
+@pytest.mark.skipif(not (SHIPPED_GEO2D / "config.json").exists(), reason="shipped model not in this checkout")
+def test_cli_bootstraps_from_a_model_and_names_a_missing_one(tmp_path, capsys):
+    pytest.importorskip("torch")
+    out = tmp_path / "boot"
+    base = ["generate", "--env", ENV, "--problems", "2", "--out", str(out), "--samples", "200", "--runs", "1",
+            "--states-per-problem", "3", "--workers", "1", "--no-progress"]
+    assert main(base + ["--sampler", "learned:0.5", "--model", str(SHIPPED_GEO2D)]) == 0
+    assert json.loads((out / MANIFEST).read_text())["settings"]["sampler"] == "learned:0.5"
+    assert main(base + ["--out", str(tmp_path / "b2"), "--sampler", "learned:0.5"]) == 2
+    assert "model" in capsys.readouterr().err
+    assert main(base + ["--out", str(tmp_path / "b3"), "--sampler", "learned:0.5", "--model",
+                        str(tmp_path / "nowhere")]) == 2
