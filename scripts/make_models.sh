@@ -15,19 +15,24 @@ lsd train --env lsd/Geometric2D-v0 --data data/geo2d_10k --out models/geometric2
 # far from optimal, so each round plans its demonstrations with the previous round's learned mixture).
 # Round 0: 2000 problems, one uniform FMT* run at N = 2000, 50 states each evenly in time.
 lsd generate --env lsd/NarrowPassage-v0 --problems 2000 --out data/narrow_passage --samples 2000 --runs 1 --workers "$WORKERS"
-lsd train --env lsd/NarrowPassage-v0 --data data/narrow_passage --out data/models/np_round0 --steps 20000 --threads 1
+lsd train --env lsd/NarrowPassage-v0 --data data/narrow_passage --out data/models/np_round0 --steps 20000 --lr 1e-4 --threads 1
 # Round 1: the same 2000 problems, best of 2 runs at N = 500 with round 0's learned:0.5 mixture.
 lsd generate --env lsd/NarrowPassage-v0 --problems 2000 --out data/np_boot1 --samples 500 --runs 2 \
     --sampler learned:0.5 --model data/models/np_round0 --workers "$WORKERS"
 lsd train --env lsd/NarrowPassage-v0 --data data/np_boot1 --out data/models/np_round1 \
     --steps 20000 --lr 1e-3 --beta 1e-3 --recon-weights auto --threads 1
-# Round 2 (shipped): 4000 problems (seeds 0..3999), best of 2 runs at N = 500 with round 1's mixture.
+# Round 2: 4000 problems (seeds 0..3999), best of 2 runs at N = 500 with round 1's mixture.
 lsd generate --env lsd/NarrowPassage-v0 --problems 4000 --out data/np_boot2 --samples 500 --runs 2 \
     --sampler learned:0.5 --model data/models/np_round1 --workers "$WORKERS"
-lsd train --env lsd/NarrowPassage-v0 --data data/np_boot2 --out models/narrow_passage \
+lsd train --env lsd/NarrowPassage-v0 --data data/np_boot2 --out data/models/np_round2 \
     --steps 10000 --lr 1e-3 --beta 2e-3 --recon-weights auto --threads 1
+# Round 3 (shipped): 8000 problems (seeds 0..7999), best of 2 runs at N = 500 with round 2's mixture.
+lsd generate --env lsd/NarrowPassage-v0 --problems 8000 --out data/np_boot3 --samples 500 --runs 2 \
+    --sampler learned:0.5 --model data/models/np_round2 --workers "$WORKERS"
+lsd train --env lsd/NarrowPassage-v0 --data data/np_boot3 --out models/narrow_passage \
+    --steps 15000 --lr 1e-3 --beta 4e-3 --recon-weights auto --threads 1
 
 # the shipped folders keep only the model and its training record (checkpoints are not shipped)
 rm -rf models/geometric2d/checkpoints models/narrow_passage/checkpoints
 cp data/geo2d_10k/manifest.json models/geometric2d/data_manifest.json
-cp data/np_boot2/manifest.json models/narrow_passage/data_manifest.json
+cp data/np_boot3/manifest.json models/narrow_passage/data_manifest.json
