@@ -59,7 +59,8 @@ class Sampler(ABC):
     def coverage_samples(self) -> int | None:
         """How many of the states returned since ``reset`` are uniform over the free space.
 
-        Planners read it as the ``n`` of their connection-radius formulas: the
+        FMT* and PRM* read it as the ``n`` of their connection-radius formulas (RRT*
+        and BIT* count their own tree or batch sizes, as before): the
         completeness and asymptotic-optimality arguments hold for the uniform
         states alone (Ichter et al. 2018: "adjusting any references to n to
         (1 − λ)N"). None (the default) means: count every returned state.
