@@ -279,14 +279,14 @@ def _run_sampler(spec_text: str, model_dir: str | None, env, seed: int):
     """The sampler of one demonstration run: None (the planner's uniform default) or the spec's sampler."""
     if spec_text == "uniform":
         return None
-    from wrappers.evaluation import SamplerSpec, _load_model, build_sampler
+    from wrappers.evaluation import SamplerSpec, build_sampler, cached_model
 
     model = None
     if model_dir is not None:
         import torch
 
         torch.set_num_threads(1)  # small decoder batches; the parallelism is over problems
-        model = _load_model(model_dir)[0]
+        model = cached_model(model_dir)[0]
     return build_sampler(SamplerSpec.parse(spec_text), env, model, seed=seed)
 
 
@@ -709,12 +709,10 @@ def _check_sampler(sampler, model, env_id: str, env_kwargs: dict, first_seed: in
         return spec.text, None, None
     if model is None:
         raise InvalidInput("model", f"a model folder (sampler {sampler!r} is learned)", None)
-    from wrappers.evaluation import EvalConfig, _check_model, _load_model
+    from wrappers.evaluation import check_model
 
     model = str(model)
-    _check_model(EvalConfig(env_id=env_id, samplers=[spec.text], budgets=[1], model=model, first_seed=first_seed,
-                            env_kwargs=env_kwargs))
-    return spec.text, model, _load_model(model)[1]["tensors"]["sha256"]
+    return spec.text, model, check_model(model, env_id, env_kwargs, first_seed)["tensors"]["sha256"]
 
 
 def _generate(directory, env_id, n_problems, first_seed, planner, n_samples, runs, states_per_problem, shard_size,

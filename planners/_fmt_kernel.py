@@ -20,45 +20,11 @@ DONE_GOAL, DONE_EMPTY, NEED_CHECKS, PAUSED = 0, 1, 2, 3
 
 
 @njit(cache=True)
-def _heap_push(keys, ids, size, key, node):
-    i = size
-    keys[i] = key
-    ids[i] = node
-    while i > 0:
-        p = (i - 1) >> 1
-        if keys[p] <= keys[i]:
-            break
-        keys[p], keys[i] = keys[i], keys[p]
-        ids[p], ids[i] = ids[i], ids[p]
-        i = p
-    return size + 1
-
-
-@njit(cache=True)
-def _heap_pop(keys, ids, size):
-    node = ids[0]
-    size -= 1
-    keys[0] = keys[size]
-    ids[0] = ids[size]
-    i = 0
-    while True:
-        left = 2 * i + 1
-        if left >= size:
-            break
-        c = left
-        if left + 1 < size and keys[left + 1] < keys[left]:
-            c = left + 1
-        if keys[i] <= keys[c]:
-            break
-        keys[c], keys[i] = keys[i], keys[c]
-        ids[c], ids[i] = ids[i], ids[c]
-        i = c
-    return node, size
-
-
-@njit(cache=True)
 def _region_push(keys, edges, base, size, key, edge):
-    """Push (key, edge) on the binary min-heap stored at ``keys[base:base + size]``; returns the new size."""
+    """Push (key, edge) on the binary min-heap stored at ``keys[base:base + size]``; returns the new size.
+
+    One heap code for both uses: the open set (base 0, payload = node) and each node's
+    candidate parents (base = its region, payload = forward-edge id)."""
     i = size
     keys[base + i] = key
     edges[base + i] = edge
@@ -187,7 +153,7 @@ def fmt_expand(fwd_ptr, fwd_idx, fwd_cost, edge_src, edge_state, cost, parent, s
             x = heap_ids[new_start + k]  # slots above ``size`` are not touched by the pushes
             key = heap_keys[new_start + k]
             offer_edges(x, fwd_ptr, fwd_idx, fwd_cost, cost, status, cand_ptr, cand_key, cand_edge, cand_size)
-            size = _heap_push(heap_keys, heap_ids, size, key, x)
+            size = _region_push(heap_keys, heap_ids, 0, size, key, x)
         status[z] = CLOSED
         counters[2] += 1
         done += 1
@@ -195,7 +161,8 @@ def fmt_expand(fwd_ptr, fwd_idx, fwd_cost, edge_src, edge_state, cost, parent, s
             counters[0] = z
             counters[1] = 0
             return DONE_EMPTY, 0
-        z, size = _heap_pop(heap_keys, heap_ids, size)
+        z = heap_ids[0]
+        size = _region_pop(heap_keys, heap_ids, 0, size)
         if done >= max_expansions:
             counters[0] = z
             counters[1] = size

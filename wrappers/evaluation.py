@@ -155,7 +155,8 @@ def read_problem_file(path) -> list[dict]:
 _MODEL_CACHE: dict[str, tuple] = {}
 
 
-def _load_model(model_dir: str):
+def cached_model(model_dir: str):
+    """``load_model(model_dir)``, loaded once per process: ``(model, config)``."""
     if model_dir not in _MODEL_CACHE:
         from wrappers.model_io import load_model
 
@@ -208,7 +209,7 @@ def evaluate_problem(task: dict) -> list[dict]:
     else:
         env.reset(seed=task["seed"])
     problem = env.unwrapped.problem
-    model = _load_model(task["model"])[0] if task.get("model") else None
+    model = cached_model(task["model"])[0] if task.get("model") else None
     cls = planner_class(task["planner"])
     rows = []
     for text in task["samplers"]:
@@ -289,7 +290,7 @@ def run_evaluation(config: EvalConfig, progress: bool = True, overwrite: bool = 
 
     write_json_atomic(cfg_path, record)
     if config.model:
-        _check_model(config)
+        check_model(config.model, config.env_id, config.env_kwargs, config.first_seed)
     problems = read_problem_file(config.problem_file) if config.problem_file else None
     count = len(problems) if problems is not None else config.problems
     tasks = []
@@ -344,22 +345,26 @@ def _worker_init(threads: int = 1) -> None:
         pass
 
 
-def _check_model(config: EvalConfig) -> None:
-    """The model must be for this env and take its conditioning vector."""
+def check_model(model_dir: str, env_id: str, env_kwargs: dict | None = None, seed: int = 0) -> dict:
+    """The model in ``model_dir`` must be for ``env_id`` and take its conditioning vector; returns its config.
+
+    Raises:
+        ModelFileError: a model for another env, or of another conditioning size.
+    """
     import gymnasium as gym
 
     import lsd_envs  # noqa: F401
     from planners.errors import ModelFileError
 
-    model, meta = _load_model(config.model)
-    if meta.get("env_id") and meta["env_id"] != config.env_id:
-        raise ModelFileError(f"{config.model}: a model for {meta['env_id']}, not for --env {config.env_id}")
-    env = gym.make(config.env_id, **config.env_kwargs)
-    env.reset(seed=config.first_seed)
+    model, meta = cached_model(model_dir)
+    if meta.get("env_id") and meta["env_id"] != env_id:
+        raise ModelFileError(f"{model_dir}: a model for {meta['env_id']}, not for --env {env_id}")
+    env = gym.make(env_id, **(env_kwargs or {}))
+    env.reset(seed=seed)
     y = env.unwrapped.conditioning_vector()
     if model.y_dim != y.size:
-        raise ModelFileError(f"{config.model}: the model takes conditions of {model.y_dim} values; {config.env_id} gives {y.size}")
-
+        raise ModelFileError(f"{model_dir}: the model takes conditions of {model.y_dim} values; {env_id} gives {y.size}")
+    return meta
 
 class _NoBar:
     def update(self, n):  # noqa: D401

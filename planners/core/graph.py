@@ -2,15 +2,14 @@
 
 ``NeighborGraph`` holds directed edges ``i -> j`` with their connection costs:
 the edges of node ``i`` are ``indices[indptr[i]:indptr[i+1]]``. For a symmetric
-connection model the graph holds both directions; :meth:`NeighborGraph.transpose`
-gives the backward sets of an asymmetric one.
+connection model the graph holds both directions.
 
 Example:
     >>> import numpy as np
     >>> from planners.core.graph import NeighborGraph
     >>> g = NeighborGraph.from_edges(3, np.array([0, 1]), np.array([1, 2]), np.array([1.0, 2.0]))
-    >>> g.neighbors(0).tolist(), g.transpose().neighbors(2).tolist()
-    ([1], [1])
+    >>> g.neighbors(0).tolist(), g.sources().tolist()
+    ([1], [0, 1])
 """
 
 from __future__ import annotations
@@ -80,7 +79,3 @@ class NeighborGraph:
     def edge_costs(self, i: int) -> np.ndarray:
         """Costs of the edges leaving node ``i``."""
         return self.costs[self.indptr[i] : self.indptr[i + 1]]
-
-    def transpose(self) -> "NeighborGraph":
-        """The same edges reversed: row ``j`` lists the ``i`` with an edge ``i -> j``."""
-        return NeighborGraph.from_edges(self.n, self.indices, self.sources(), self.costs)
