@@ -1,0 +1,80 @@
+"""Pinned problems: the same seed draws the same problem dict and conditioning vector, across refactors.
+
+A change here is a behaviour change: it needs a new env version (`-vN`), not a new pin.
+"""
+
+import hashlib
+import json
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import lsd_envs  # noqa: F401
+from lsd_envs.registration import ENVS
+
+#: (id, seed) -> (sha256 of json.dumps(problem_dict()) (key order counts), sha256 of the float32 conditioning vector)
+PINS = {
+    ("lsd/Geometric2D-v0", 0): ("f1b14d62e0c39c8f", "8a92710d91077961"),
+    ("lsd/Geometric2D-v0", 1): ("c874bc1d226aff0c", "62144ff5c98113ed"),
+    ("lsd/Geometric2D-v0", 7): ("e33bcecfe1b54ee7", "fc2a70b87978388b"),
+    ("lsd/Geometric3D-v0", 0): ("4b97c9ca9c104913", "4150a7c69d6faf53"),
+    ("lsd/Geometric3D-v0", 1): ("95ae20f394b86db5", "cf86b2d1d6f3201e"),
+    ("lsd/Geometric3D-v0", 7): ("e24a12ea2637c6ed", "19515d17d9e67f06"),
+    ("lsd/MazeHigh-v0", 0): ("bba837d8dd554f38", "393a1dc4f06f26fd"),
+    ("lsd/MazeHigh-v0", 1): ("f86f68e202e711c9", "9199f2df330da1ed"),
+    ("lsd/MazeHigh-v0", 7): ("56a73465711f2998", "54d59e28ede11033"),
+    ("lsd/MazeLow-v0", 0): ("e6260cbaf1669ac1", "952e046a3928c403"),
+    ("lsd/MazeLow-v0", 1): ("be8439333eeb7b35", "e53f0b39d488b494"),
+    ("lsd/MazeLow-v0", 7): ("e80d34d279c30353", "0dd8eccf84938bb7"),
+    ("lsd/MazeMedium-v0", 0): ("9c3b863bb5ae4967", "721c9075f25d914a"),
+    ("lsd/MazeMedium-v0", 1): ("f8f971847dfca68e", "ce55fec8c57dfe71"),
+    ("lsd/MazeMedium-v0", 7): ("5c2cfc5c2638a427", "590e72dae58ce5f9"),
+    ("lsd/NarrowGap2D-v0", 0): ("2862a71deecfdb42", "6b45e0ed49c5a13f"),
+    ("lsd/NarrowGap2D-v0", 1): ("5df085836ec7dd1b", "bf159df767dec681"),
+    ("lsd/NarrowGap2D-v0", 7): ("0217ebb9504c70cf", "f45e20556040b582"),
+    ("lsd/NarrowPassage-v0", 0): ("e5004dcfb990f621", "3359f2e7091ec6e3"),
+    ("lsd/NarrowPassage-v0", 1): ("be353b122638b266", "9238ed2b5412365c"),
+    ("lsd/NarrowPassage-v0", 7): ("cc34c7f20e529541", "e1e2db9134a8042e"),
+}
+
+
+def _digest_dict(data: dict) -> str:
+    return hashlib.sha256(json.dumps(data).encode()).hexdigest()[:16]
+
+
+def _digest_vector(y: np.ndarray) -> str:
+    return hashlib.sha256(np.ascontiguousarray(y, dtype=np.float32).tobytes()).hexdigest()[:16]
+
+
+def test_every_registered_id_is_pinned():
+    assert {env_id for env_id, _ in PINS} == set(ENVS)
+
+
+@pytest.mark.parametrize(("env_id", "seed"), sorted(PINS))
+def test_problem_dict_and_conditioning_are_pinned(env_id, seed):
+    env = gym.make(env_id)
+    env.reset(seed=seed)
+    want_dict, want_vector = PINS[env_id, seed]
+    assert _digest_dict(env.unwrapped.problem_dict()) == want_dict
+    assert _digest_vector(env.unwrapped.conditioning_vector()) == want_vector
+
+
+def test_readable_pins():
+    """A few values in the clear, so a failing digest above can be told apart from a schema change."""
+    env = gym.make("lsd/NarrowPassage-v0")
+    env.reset(seed=0)
+    data = env.unwrapped.problem_dict()
+    assert list(data) == ["system", "world", "dim", "position_dims", "bounds", "boxes", "start", "goal",
+                          "goal_tolerance", "resolution", "gaps", "wall_thickness"]
+    assert data["gaps"]["g1x"] == 0.05536490990903111 and data["gaps"]["g3x"] == 0.4870357691743405
+    assert data["start"][0] == 0.595972198190462
+    env = gym.make("lsd/MazeLow-v0")
+    env.reset(seed=0)
+    data = env.unwrapped.problem_dict()
+    assert list(data) == ["system", "world", "dim", "position_dims", "bounds", "boxes", "start", "goal",
+                          "goal_tolerance", "resolution", "maze"]
+    assert data["start"] == [0.826861030114898, 0.5373150982241826, 0.1495981898580574, -0.08885663763008411]
+    env = gym.make("lsd/Geometric2D-v0")
+    env.reset(seed=0)
+    assert list(env.unwrapped.problem_dict()) == ["dim", "bounds", "boxes", "start", "goal", "goal_radius"]
