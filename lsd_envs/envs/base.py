@@ -16,7 +16,9 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
+from lsd_envs.render import render_problem_rgb
 from planners.core.problem import PlanningProblem
+from planners.core.validation import positive
 from planners.errors import InvalidInput
 
 
@@ -26,15 +28,22 @@ class PlanningEnv(gym.Env):
     Subclasses set ``self.state_dim`` and implement :meth:`_draw_world`,
     :meth:`_world_from_options`, :meth:`_make_problem`, :meth:`_occupancy`,
     :meth:`_move` and :meth:`_extra_observation_spaces` / :meth:`_extra_observation`.
+
+    ``metadata["render_fps"]`` is ``1 / dt``: one rendered frame per step (the class
+    value is that of the default ``dt = 0.05``; an instance with another ``dt``
+    carries its own).
     """
 
-    metadata = {"render_modes": ["rgb_array"], "render_fps": 10}
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
 
-    def __init__(self, render_mode: str | None = None, *, grid_cells: int = 11, collision_penalty: float = 1.0,
-                 goal_bonus: float = 1.0):
+    def __init__(self, render_mode: str | None = None, *, dt: float = 0.05, grid_cells: int = 11,
+                 collision_penalty: float = 1.0, goal_bonus: float = 1.0):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise InvalidInput("render_mode", f"one of {self.metadata['render_modes']} or None", render_mode)
         self.render_mode = render_mode
+        self.dt = positive(dt, "dt")
+        if 1.0 / self.dt != self.metadata["render_fps"]:
+            self.metadata = {**self.metadata, "render_fps": 1.0 / self.dt}
         self.grid_cells = int(grid_cells)
         self.collision_penalty = float(collision_penalty)
         self.goal_bonus = float(goal_bonus)
@@ -187,8 +196,6 @@ class PlanningEnv(gym.Env):
     def render(self):
         if self.render_mode != "rgb_array" or self.problem is None:
             return None
-        from lsd_envs.render import render_problem_rgb
-
         path = self._overlay.get("path")
         if path is None and len(self._path) > 1:
             path = np.asarray(self._path)

@@ -5,9 +5,9 @@ from __future__ import annotations
 import numpy as np
 from gymnasium import spaces
 
+from lsd_envs.envs.base import PlanningEnv
 from lsd_envs.worlds.box_world import BoxWorldSpec, random_box_world
 from lsd_envs.worlds.problem_io import problem_from_dict, problem_to_dict
-from lsd_envs.envs.base import PlanningEnv
 from planners.core.problem import PlanningProblem
 from planners.errors import InvalidInput
 
@@ -82,14 +82,14 @@ class GeometricEnv(PlanningEnv):
     def __init__(self, render_mode: str | None = None, dim: int = 2, n_obstacles: int = 10, side_range=(0.1, 0.25),
                  goal_radius: float = 0.05, dt: float = 0.05, max_speed: float = 1.0, grid_cells: int = 11,
                  collision_penalty: float = 1.0, goal_bonus: float = 1.0):
-        super().__init__(render_mode, grid_cells=grid_cells, collision_penalty=collision_penalty, goal_bonus=goal_bonus)
+        super().__init__(render_mode, dt=dt, grid_cells=grid_cells, collision_penalty=collision_penalty,
+                         goal_bonus=goal_bonus)
         if isinstance(dim, bool) or not isinstance(dim, (int, np.integer)) or dim < 2:
             raise InvalidInput("dim", "an integer >= 2", dim)
         self.dim = self.state_dim = int(dim)
         self.n_obstacles = int(n_obstacles)
         self.side_range = tuple(side_range)
         self.goal_radius = float(goal_radius)
-        self.dt = float(dt)
         self.max_speed = float(max_speed)
         d = self.dim
         self.action_space = spaces.Box(-1.0, 1.0, (d,), dtype=np.float32)

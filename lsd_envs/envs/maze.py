@@ -2,15 +2,12 @@
 
 from __future__ import annotations
 
-import numpy as np
-from gymnasium import spaces
-
-from lsd_envs.envs.kinodynamic import KinodynamicEnv
-from lsd_envs.worlds.kinodynamic import MAZE_COMPLEXITY, MazeSpec, maze_world
+from lsd_envs.envs.double_integrator import DoubleIntegratorEnv
+from lsd_envs.worlds.maze import MAZE_COMPLEXITY, MazeSpec, maze_world
 from planners.errors import InvalidInput
 
 
-class MazeEnv(KinodynamicEnv):
+class MazeEnv(DoubleIntegratorEnv):
     """## Description
 
     A point robot with 2-D double-integrator dynamics ``p̈ = u`` (state
@@ -27,7 +24,7 @@ class MazeEnv(KinodynamicEnv):
     (0.05 in position, 0.25 in velocity). Connections are the exact
     double-integrator 2PBVP with cost ``T + ∫uᵀu``, checked every 0.02 in position;
     ``env.unwrapped.problem`` is the planning problem. The distributions are
-    spelled out in :mod:`lsd_envs.worlds.kinodynamic`.
+    spelled out in :mod:`lsd_envs.worlds.maze`.
 
     ## Action Space
 
@@ -90,23 +87,14 @@ class MazeEnv(KinodynamicEnv):
         'high'
     """
 
-    position_dims = 2
     spec_type = MazeSpec
+    world_entries = {"cells": 81}
 
     def __init__(self, render_mode: str | None = None, complexity: str = "low", **kwargs):
         if complexity not in MAZE_COMPLEXITY:
             raise InvalidInput("complexity", f"one of {list(MAZE_COMPLEXITY)}", complexity)
         self.complexity = complexity
         super().__init__(render_mode, **kwargs)
-
-    def _extra_observation_spaces(self):
-        f32 = np.float32
-        return {"cells": spaces.Box(0.0, 1.0, (81,), dtype=f32),
-                "occupancy": spaces.Box(0.0, 1.0, (self.grid_cells**2,), dtype=f32)}
-
-    def _extra_observation(self):
-        return {"cells": self.problem.conditioning["cells"].ravel(),
-                "occupancy": self.problem.conditioning["occupancy"].ravel()}
 
     def _draw_world(self, rng):
         return maze_world(rng, self.complexity, **self._world_kwargs())

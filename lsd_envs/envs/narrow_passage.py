@@ -2,14 +2,11 @@
 
 from __future__ import annotations
 
-import numpy as np
-from gymnasium import spaces
-
-from lsd_envs.envs.kinodynamic import KinodynamicEnv
-from lsd_envs.worlds.kinodynamic import NarrowPassageSpec, narrow_passage_world
+from lsd_envs.envs.double_integrator import DoubleIntegratorEnv
+from lsd_envs.worlds.narrow_passage import NarrowPassageSpec, narrow_passage_world
 
 
-class NarrowPassageEnv(KinodynamicEnv):
+class NarrowPassageEnv(DoubleIntegratorEnv):
     """## Description
 
     A point robot with 3-D double-integrator dynamics ``p̈ = u`` (state
@@ -24,7 +21,7 @@ class NarrowPassageEnv(KinodynamicEnv):
     position, 0.25 in velocity). Connections are the exact double-integrator 2PBVP
     with cost ``T + ∫uᵀu``, checked every 0.02 in position; ``env.unwrapped.problem``
     is the planning problem. The distributions are spelled out in
-    :mod:`lsd_envs.worlds.kinodynamic`.
+    :mod:`lsd_envs.worlds.narrow_passage`.
 
     ## Action Space
 
@@ -85,16 +82,8 @@ class NarrowPassageEnv(KinodynamicEnv):
         True
     """
 
-    position_dims = 3
     spec_type = NarrowPassageSpec
-
-    def _extra_observation_spaces(self):
-        f32 = np.float32
-        return {"gaps": spaces.Box(0.0, 1.0, (5,), dtype=f32),
-                "occupancy": spaces.Box(0.0, 1.0, (self.grid_cells**2,), dtype=f32)}
-
-    def _extra_observation(self):
-        return {"gaps": self.world.gaps, "occupancy": self.problem.conditioning["occupancy"].ravel()}
+    world_entries = {"gaps": 5}
 
     def _draw_world(self, rng):
         return narrow_passage_world(rng, **self._world_kwargs())

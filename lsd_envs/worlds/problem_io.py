@@ -29,11 +29,19 @@ from typing import Any
 import numpy as np
 
 from lsd_envs.worlds.box_world import BoxWorldSpec
+from lsd_envs.worlds.double_integrator import SYSTEM as DOUBLE_INTEGRATOR, DoubleIntegratorWorld
+from lsd_envs.worlds.maze import MazeSpec
+from lsd_envs.worlds.narrow_passage import NarrowPassageSpec
 from planners.core.files import write_json_atomic  # noqa: F401  (re-exported)
-from lsd_envs.worlds.kinodynamic import kinodynamic_from_dict
 from planners.errors import ProblemFileError
 
 REQUIRED = ("dim", "bounds", "boxes", "start", "goal", "goal_radius")
+
+#: ``"world"`` of a double-integrator problem file -> its spec class (one module per world)
+DOUBLE_INTEGRATOR_WORLDS: dict[str, type[DoubleIntegratorWorld]] = {
+    NarrowPassageSpec.world: NarrowPassageSpec,
+    MazeSpec.world: MazeSpec,
+}
 
 
 def _vector(data: dict, key: str, dim: int, path) -> np.ndarray:
@@ -134,15 +142,33 @@ def save_problem(spec: BoxWorldSpec, path) -> None:
     write_json_atomic(path, problem_to_dict(spec))
 
 
+def double_integrator_from_dict(data: Any, path: str | None = None) -> DoubleIntegratorWorld:
+    """Parse the JSON object of a double-integrator problem of any world in :data:`DOUBLE_INTEGRATOR_WORLDS`.
+
+    Raises:
+        ProblemFileError: another ``system``, an unknown ``world``, or what the world's
+            :meth:`~lsd_envs.worlds.double_integrator.DoubleIntegratorWorld.from_dict` finds.
+    """
+    if not isinstance(data, dict):
+        raise ProblemFileError("problem", "a JSON object", type(data).__name__, path)
+    if data.get("system") != DOUBLE_INTEGRATOR:
+        raise ProblemFileError("system", f"'{DOUBLE_INTEGRATOR}'", data.get("system"), path)
+    world = data.get("world")
+    if world not in DOUBLE_INTEGRATOR_WORLDS:
+        raise ProblemFileError("world", f"one of {list(DOUBLE_INTEGRATOR_WORLDS)}", world, path)
+    return DOUBLE_INTEGRATOR_WORLDS[world].from_dict(data, path)
+
+
 def planning_problem_from_dict(data: Any, path: str | None = None):
     """The :class:`~planners.core.problem.PlanningProblem` of any problem JSON object.
 
     Box worlds (the schema above) are the default; other systems are told apart by
     further keys (see the README's schema section): ``"system": "double_integrator"``
-    reads a narrow-passage or maze problem (:mod:`lsd_envs.worlds.kinodynamic`).
+    reads a problem of one of the :data:`DOUBLE_INTEGRATOR_WORLDS` (schema in
+    :mod:`lsd_envs.worlds.double_integrator`).
     """
     if isinstance(data, dict) and "system" in data:
-        return kinodynamic_from_dict(data, path).to_problem()
+        return double_integrator_from_dict(data, path).to_problem()
     return problem_from_dict(data, path).to_problem()
 
 

@@ -6,10 +6,8 @@ import pytest
 
 import lsd_envs  # noqa: F401
 from lsd_envs.envs.maze import MazeEnv
-from lsd_envs.worlds.kinodynamic import (
-    MAZE_COMPLEXITY, MazeSpec, kinodynamic_from_dict, kinodynamic_to_dict, maze_boxes, maze_world, random_maze,
-)
-from lsd_envs.worlds.problem_io import planning_problem_from_dict
+from lsd_envs.worlds.maze import MAZE_COMPLEXITY, MazeSpec, maze_boxes, maze_world, random_maze
+from lsd_envs.worlds.problem_io import double_integrator_from_dict, planning_problem_from_dict
 from planners.conformance import check_result
 from planners.errors import InvalidInput, ProblemFileError
 from planners.fmt import FMTStar
@@ -113,7 +111,7 @@ def test_json_round_trip_and_reset_with_a_problem():
     assert data["world"] == "maze" and data["dim"] == 4 and data["position_dims"] == 2
     assert data["maze"]["complexity"] == "medium" and (data["maze"]["n"], data["maze"]["m"]) == (4, 2)
     text = json.dumps(data)
-    assert kinodynamic_to_dict(kinodynamic_from_dict(json.loads(text))) == data
+    assert double_integrator_from_dict(json.loads(text)).to_dict() == data
     problem = planning_problem_from_dict(json.loads(text))
     assert np.array_equal(problem.boxes.lo, env.problem.boxes.lo) and np.array_equal(problem.start, env.problem.start)
     low = MazeEnv(complexity="low")  # any complexity's problem is accepted
@@ -122,7 +120,7 @@ def test_json_round_trip_and_reset_with_a_problem():
 
 
 def good_dict():
-    return kinodynamic_to_dict(maze_world(0, "high"))
+    return maze_world(0, "high").to_dict()
 
 
 @pytest.mark.parametrize("mutate,match", [
@@ -141,7 +139,7 @@ def test_bad_fields_name_the_field(mutate, match):
     data = good_dict()
     mutate(data)
     with pytest.raises(ProblemFileError, match=match):
-        kinodynamic_from_dict(data)
+        double_integrator_from_dict(data)
 
 
 def test_bad_arguments():

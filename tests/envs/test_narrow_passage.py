@@ -7,11 +7,9 @@ from scipy import ndimage
 
 import lsd_envs  # noqa: F401
 from lsd_envs.envs.narrow_passage import NarrowPassageEnv
-from lsd_envs.worlds.kinodynamic import (
-    GAP_NAMES, NarrowPassageSpec, draw_gaps, kinodynamic_from_dict, kinodynamic_to_dict, narrow_passage_boxes,
-    narrow_passage_world,
-)
-from lsd_envs.worlds.problem_io import planning_problem_from_dict
+from lsd_envs.worlds.maze import maze_world
+from lsd_envs.worlds.narrow_passage import GAP_NAMES, NarrowPassageSpec, draw_gaps, narrow_passage_boxes, narrow_passage_world
+from lsd_envs.worlds.problem_io import double_integrator_from_dict, planning_problem_from_dict
 from planners.conformance import check_result
 from planners.core.motion import DiscreteMotionValidator
 from planners.errors import InvalidInput, InvalidProblem, ProblemFileError
@@ -120,8 +118,8 @@ def test_json_round_trip_exact_and_planning_problem():
     assert data["dim"] == 6 and data["position_dims"] == 3 and len(data["boxes"]) == 5
     assert data["bounds"] == [[0, 0, 0, -1, -1, -1], [1, 1, 1, 1, 1, 1]]
     text = json.dumps(data)
-    again = kinodynamic_from_dict(json.loads(text))
-    assert kinodynamic_to_dict(again) == data
+    again = double_integrator_from_dict(json.loads(text))
+    assert again.to_dict() == data
     problem = planning_problem_from_dict(json.loads(text))
     assert np.array_equal(problem.start, env.problem.start)
     assert np.array_equal(problem.goal.tolerance, env.problem.goal.tolerance)
@@ -133,7 +131,7 @@ def test_json_round_trip_exact_and_planning_problem():
 
 
 def good_dict():
-    return kinodynamic_to_dict(narrow_passage_world(0))
+    return narrow_passage_world(0).to_dict()
 
 
 @pytest.mark.parametrize("field", ["start", "goal", "goal_tolerance", "gaps"])
@@ -141,7 +139,7 @@ def test_missing_field(field):
     data = good_dict()
     del data[field]
     with pytest.raises(ProblemFileError, match=f"{field}: expected this field to be present"):
-        kinodynamic_from_dict(data)
+        double_integrator_from_dict(data)
 
 
 @pytest.mark.parametrize("key,value,match", [
@@ -160,7 +158,7 @@ def test_bad_fields_name_the_field(key, value, match):
     data = good_dict()
     data[key] = value
     with pytest.raises(ProblemFileError, match=match):
-        kinodynamic_from_dict(data)
+        double_integrator_from_dict(data)
 
 
 def test_start_in_a_wall_is_caught_when_building_the_problem():
@@ -177,8 +175,6 @@ def test_bad_arguments_and_options():
     with pytest.raises(InvalidInput, match="dt"):
         NarrowPassageEnv(dt=0)
     env = NarrowPassageEnv()
-    from lsd_envs.worlds.kinodynamic import maze_world
-
     with pytest.raises(InvalidInput, match="options\\['problem'\\]"):
         env.reset(options={"problem": maze_world(0)})
 

@@ -1,30 +1,45 @@
-"""What the double-integrator environments share: the robot's motion, reward, spaces and JSON.
+"""What the double-integrator environments share: the robot's motion, reward, spaces, options and JSON.
 
+An env of a double-integrator world (:mod:`lsd_envs.worlds.double_integrator`)
+is a subclass of :class:`DoubleIntegratorEnv` that names its world's spec
+class, the world's observation entries and how a world is drawn:
 :class:`NarrowPassageEnv <lsd_envs.envs.narrow_passage.NarrowPassageEnv>` and
-:class:`MazeEnv <lsd_envs.envs.maze.MazeEnv>` differ only in how a world is
-drawn; see their docstrings for the Gymnasium description.
+:class:`MazeEnv <lsd_envs.envs.maze.MazeEnv>`; see their docstrings for the
+Gymnasium description.
+
+Example:
+    >>> import gymnasium as gym
+    >>> import lsd_envs
+    >>> env = gym.make("lsd/MazeLow-v0")
+    >>> obs, info = env.reset(seed=0)
+    >>> obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+    >>> reward == env.unwrapped.compute_reward(obs["achieved_goal"], obs["desired_goal"], info)
+    True
 """
 
 from __future__ import annotations
+
+from typing import ClassVar
 
 import numpy as np
 from gymnasium import spaces
 
 from lsd_envs.envs.base import PlanningEnv
-from lsd_envs.worlds.kinodynamic import (
-    DEFAULT_RESOLUTION, OCCUPANCY_CELLS, KinodynamicSpec, default_tolerance, double_integrator_bounds,
-    goal_tolerance_vector, kinodynamic_from_dict, kinodynamic_to_dict,
+from lsd_envs.worlds.double_integrator import (
+    DEFAULT_RESOLUTION, OCCUPANCY_CELLS, SYSTEM, DoubleIntegratorWorld, default_tolerance, double_integrator_bounds,
+    goal_tolerance_vector,
 )
 from planners.core.problem import PlanningProblem
 from planners.core.validation import positive
 from planners.errors import InvalidInput
 
 
-class KinodynamicEnv(PlanningEnv):
+class DoubleIntegratorEnv(PlanningEnv):
     """A point robot with double-integrator dynamics in ``[0, 1]^k × [−1, 1]^k`` (base class).
 
-    Subclasses set ``position_dims`` and ``spec_type`` and implement
-    :meth:`_draw_world` and the extra observation entries.
+    A subclass sets ``spec_type`` (its world's spec class, which gives k),
+    ``world_entries`` (observation entries beyond ``occupancy``, taken from the
+    problem's conditioning: name -> length) and implements :meth:`_draw_world`.
 
     Args:
         render_mode: None or "rgb_array".
@@ -39,14 +54,14 @@ class KinodynamicEnv(PlanningEnv):
         collision_penalty, goal_bonus: reward terms (see the subclass docstring).
     """
 
-    position_dims: int = 2
-    spec_type: type = object
+    spec_type: ClassVar[type[DoubleIntegratorWorld]] = DoubleIntegratorWorld
+    world_entries: ClassVar[dict[str, int]] = {}
 
     def __init__(self, render_mode: str | None = None, *, goal_tolerance=None, speed: float = 0.25,
                  clearance: float = 0.05, min_start_goal_distance: float = 0.5,
                  resolution: float = DEFAULT_RESOLUTION, dt: float = 0.05, max_accel: float = 2.0,
                  collision_penalty: float = 1.0, goal_bonus: float = 1.0):
-        super().__init__(render_mode, grid_cells=OCCUPANCY_CELLS, collision_penalty=collision_penalty,
+        super().__init__(render_mode, dt=dt, grid_cells=OCCUPANCY_CELLS, collision_penalty=collision_penalty,
                          goal_bonus=goal_bonus)
         k = self.position_dims
         self.state_dim = 2 * k
@@ -60,35 +75,52 @@ class KinodynamicEnv(PlanningEnv):
             raise InvalidInput("clearance", "a number in [0, 0.5)", clearance)
         self.min_start_goal_distance = positive(min_start_goal_distance, "min_start_goal_distance", allow_zero=True)
         self.resolution = positive(resolution, "resolution")
-        self.dt = positive(dt, "dt")
         self.max_accel = positive(max_accel, "max_accel")
         low, high = double_integrator_bounds(k)
         self.action_space = spaces.Box(-1.0, 1.0, (k,), dtype=np.float32)
         self.observation_space = self._build_observation_space(low, high, low, high)
 
+    @property
+    def position_dims(self) -> int:
+        """k, the number of position coordinates (the world's)."""
+        return self.spec_type.position_dims
+
     def _world_kwargs(self) -> dict:
-        """The draw's keyword arguments shared by both worlds."""
+        """The draw's keyword arguments every double-integrator world takes."""
         return {"goal_tolerance": self.goal_tolerance, "clearance": self.clearance,
                 "min_start_goal_distance": self.min_start_goal_distance, "speed": self.speed,
                 "resolution": self.resolution}
 
+    # --- observation ---------------------------------------------------------------------------
+    def _entry_sizes(self) -> dict[str, int]:
+        return {**self.world_entries, "occupancy": self.grid_cells**2}
+
+    def _extra_observation_spaces(self):
+        return {name: spaces.Box(0.0, 1.0, (size,), dtype=np.float32) for name, size in self._entry_sizes().items()}
+
+    def _extra_observation(self):
+        return {name: self.problem.conditioning[name].ravel() for name in self._entry_sizes()}
+
     # --- worlds --------------------------------------------------------------------------------
     def _world_from_options(self, problem):
-        spec = kinodynamic_from_dict(problem) if isinstance(problem, dict) else problem
-        if not isinstance(spec, self.spec_type):
-            raise InvalidInput("options['problem']", f"a {self.spec_type.__name__} or its JSON dict",
-                               getattr(spec, "world", type(spec).__name__))
-        return spec
+        expected = f"a {self.spec_type.__name__} or its JSON dict"
+        if isinstance(problem, dict):
+            if problem.get("system") == SYSTEM and problem.get("world") != self.spec_type.world:
+                raise InvalidInput("options['problem']", expected, problem.get("world"))
+            return self.spec_type.from_dict(problem)
+        if not isinstance(problem, self.spec_type):
+            raise InvalidInput("options['problem']", expected, getattr(problem, "world", type(problem).__name__))
+        return problem
 
-    def _make_problem(self, world: KinodynamicSpec) -> PlanningProblem:
+    def _make_problem(self, world: DoubleIntegratorWorld) -> PlanningProblem:
         return world.to_problem()
 
     def _occupancy(self, problem: PlanningProblem) -> np.ndarray:
         return problem.conditioning["occupancy"]
 
     def problem_dict(self) -> dict:
-        """The current problem as its JSON object (schema: :mod:`lsd_envs.worlds.kinodynamic`)."""
-        return kinodynamic_to_dict(self.world)
+        """The current problem as its JSON object (schema: :mod:`lsd_envs.worlds.double_integrator`)."""
+        return self.world.to_dict()
 
     def conditioning_vector(self) -> np.ndarray:
         """y = [start (2k), goal (2k), x–y occupancy grid (121, x-major, 1 = free)] as float32."""
