@@ -1,7 +1,13 @@
-"""Pictures of problems, samples, trees and paths (matplotlib, imported lazily).
+"""Pictures of problems, samples, trees and paths (matplotlib, without pyplot).
 
 2-D problems are drawn as they are; higher-dimensional ones as the projection
 on their first two workspace coordinates (3-D box worlds in a 3-D axes).
+
+Frames and files are drawn on a :class:`matplotlib.figure.Figure` with its own
+Agg canvas (:class:`~matplotlib.backends.backend_agg.FigureCanvasAgg`): nothing
+here imports pyplot or changes matplotlib's backend, so a notebook keeps
+showing its figures. :func:`draw_problem` draws on any axes, a pyplot one
+included.
 
 Example:
     >>> from lsd_envs.worlds import random_box_world
@@ -13,17 +19,13 @@ Example:
 from __future__ import annotations
 
 import numpy as np
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.collections import LineCollection
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle, Rectangle
+from mpl_toolkits.mplot3d.art3d import Poly3DCollection
 
 from planners.core.problem import PlanningProblem
-
-
-def _pyplot():
-    import matplotlib
-
-    matplotlib.use("Agg", force=False)
-    import matplotlib.pyplot as plt
-
-    return plt
 
 
 def _workspace_dims(problem: PlanningProblem) -> np.ndarray:
@@ -37,9 +39,11 @@ def _workspace_dims(problem: PlanningProblem) -> np.ndarray:
 
 def draw_problem(ax, problem: PlanningProblem, samples=None, path=None, tree=None, title: str | None = None,
                  sample_color="tab:green", path_points=None) -> None:
-    """Draw obstacles, start (red), goal region (blue), samples, tree edges and path on ``ax``."""
-    from matplotlib.patches import Circle, Rectangle
+    """Draw obstacles, start (red), goal region (blue), samples, tree edges and path on ``ax``.
 
+    ``ax`` is any matplotlib axes (a 3-D one draws 3-D box worlds in 3-D), e.g. from
+    ``plt.subplots()`` in a notebook or from :func:`new_axes`.
+    """
     dims = _workspace_dims(problem)
     three_d = dims.size == 3 and hasattr(ax, "zaxis")
     px, py = dims[0], dims[1] if dims.size > 1 else dims[0]
@@ -56,8 +60,6 @@ def draw_problem(ax, problem: PlanningProblem, samples=None, path=None, tree=Non
             for e in tree[: 20000]:
                 ax.plot(e[:, px], e[:, py], e[:, dims[2]], color="0.6", lw=0.4)
         else:
-            from matplotlib.collections import LineCollection
-
             ax.add_collection(LineCollection(tree[:, :, [px, py]], colors="0.6", linewidths=0.4, zorder=2))
     if samples is not None and len(samples):
         s = np.asarray(samples)
@@ -94,8 +96,6 @@ def draw_problem(ax, problem: PlanningProblem, samples=None, path=None, tree=Non
 
 
 def _draw_box3d(ax, lo, hi):
-    from mpl_toolkits.mplot3d.art3d import Poly3DCollection
-
     x0, y0, z0 = lo
     x1, y1, z1 = hi
     v = np.array([[x0, y0, z0], [x1, y0, z0], [x1, y1, z0], [x0, y1, z0], [x0, y0, z1], [x1, y0, z1], [x1, y1, z1], [x0, y1, z1]])
@@ -104,9 +104,9 @@ def _draw_box3d(ax, lo, hi):
 
 
 def new_axes(problem: PlanningProblem, size: int = 400, dpi: int = 100):
-    """A figure and axes suited to the problem (3-D axes for 3-D box worlds)."""
-    plt = _pyplot()
-    fig = plt.figure(figsize=(size / dpi, size / dpi), dpi=dpi)
+    """A figure (with an Agg canvas, outside pyplot) and axes suited to the problem (3-D for 3-D box worlds)."""
+    fig = Figure(figsize=(size / dpi, size / dpi), dpi=dpi)
+    FigureCanvasAgg(fig)
     if _workspace_dims(problem).size == 3:
         ax = fig.add_subplot(111, projection="3d")
     else:
@@ -114,23 +114,21 @@ def new_axes(problem: PlanningProblem, size: int = 400, dpi: int = 100):
     return fig, ax
 
 
+def _path_points(problem: PlanningProblem, path):
+    return problem.connection.path_states(path, 0.01) if path is not None and len(path) > 1 else path
+
+
 def render_problem_rgb(problem: PlanningProblem, samples=None, path=None, tree=None, size: int = 400) -> np.ndarray:
     """The picture as an RGB array of shape (size, size, 3), uint8."""
-    plt = _pyplot()
     fig, ax = new_axes(problem, size)
-    path_points = problem.connection.path_states(path, 0.01) if path is not None and len(path) > 1 else path
-    draw_problem(ax, problem, samples, path, tree, path_points=path_points)
+    draw_problem(ax, problem, samples, path, tree, path_points=_path_points(problem, path))
     fig.canvas.draw()
-    img = np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
-    plt.close(fig)
-    return img
+    return np.asarray(fig.canvas.buffer_rgba())[..., :3].copy()
 
 
-def save_problem_plot(problem: PlanningProblem, out, samples=None, path=None, tree=None, title=None, size: int = 600) -> None:
+def save_problem_plot(problem: PlanningProblem, out, samples=None, path=None, tree=None, title=None,
+                      size: int = 600) -> None:
     """Write the picture to ``out`` (PNG, or any format matplotlib knows)."""
-    plt = _pyplot()
     fig, ax = new_axes(problem, size)
-    path_points = problem.connection.path_states(path, 0.01) if path is not None and len(path) > 1 else path
-    draw_problem(ax, problem, samples, path, tree, title=title, path_points=path_points)
+    draw_problem(ax, problem, samples, path, tree, title=title, path_points=_path_points(problem, path))
     fig.savefig(out)
-    plt.close(fig)
