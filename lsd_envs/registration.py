@@ -1,15 +1,24 @@
 """Registration of every lsd environment with Gymnasium (string entry points, versioned ids).
 
+A new env is one line in :data:`ENVS`. Every id is registered with
+:data:`ADDITIONAL_WRAPPERS`, which ``gym.make`` applies outside ``TimeLimit``:
+:class:`~lsd_envs.envs.goal.ForwardComputeReward` makes ``compute_reward``
+reachable on the env ``gym.make`` returns (for stable-baselines3's goal-env
+checks and HER).
+
 Example:
     >>> import gymnasium as gym
     >>> import lsd_envs
     >>> "lsd/Geometric2D-v0" in gym.registry
     True
+    >>> [w.name for w in gym.spec("lsd/Geometric2D-v0").additional_wrappers]
+    ['ForwardComputeReward']
 """
 
 from __future__ import annotations
 
 import gymnasium as gym
+from gymnasium.envs.registration import WrapperSpec
 
 #: id -> (entry point, kwargs, max_episode_steps, one-line description)
 ENVS: dict[str, tuple[str, dict, int, str]] = {
@@ -30,13 +39,21 @@ ENVS: dict[str, tuple[str, dict, int, str]] = {
 }
 
 
+#: wrappers ``gym.make`` puts around every lsd env, outside ``TimeLimit`` (string entry points)
+ADDITIONAL_WRAPPERS: tuple[WrapperSpec, ...] = (
+    WrapperSpec(name="ForwardComputeReward", entry_point="lsd_envs.envs.goal:ForwardComputeReward", kwargs={}),
+)
+
+
 def register_envs() -> None:
     """Register every id in :data:`ENVS` (idempotent)."""
     for env_id, (entry, kwargs, steps, _) in ENVS.items():
         if env_id not in gym.registry:
-            gym.register(id=env_id, entry_point=entry, kwargs=dict(kwargs), max_episode_steps=steps)
+            gym.register(id=env_id, entry_point=entry, kwargs=dict(kwargs), max_episode_steps=steps,
+                         additional_wrappers=ADDITIONAL_WRAPPERS)
 
 
 def describe_envs() -> list[tuple[str, str]]:
     """``(id, description)`` for every registered lsd env."""
     return [(env_id, spec[3]) for env_id, spec in ENVS.items()]
+

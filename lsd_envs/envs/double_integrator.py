@@ -13,7 +13,7 @@ Example:
     >>> env = gym.make("lsd/MazeLow-v0")
     >>> obs, info = env.reset(seed=0)
     >>> obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
-    >>> reward == env.unwrapped.compute_reward(obs["achieved_goal"], obs["desired_goal"], info)
+    >>> reward == env.compute_reward(obs["achieved_goal"], obs["desired_goal"], info)
     True
 """
 

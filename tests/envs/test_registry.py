@@ -1,4 +1,4 @@
-"""Every registered lsd env passes Gymnasium's and stable-baselines3's checkers."""
+"""Every registered lsd env passes Gymnasium's and stable-baselines3's checkers, on ``gym.make(id)`` and unwrapped."""
 
 import warnings
 
@@ -13,21 +13,53 @@ from lsd_envs.registration import ENVS
 IDS = sorted(ENVS)
 
 
+@pytest.mark.parametrize("unwrap", [False, True], ids=["make", "unwrapped"])
 @pytest.mark.parametrize("env_id", IDS)
-def test_gymnasium_check_env(env_id):
+def test_gymnasium_check_env(env_id, unwrap):
     env = gym.make(env_id)
-    check_env(env.unwrapped, skip_render_check=True)
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*is different from the unwrapped version.*")
+        check_env(env.unwrapped if unwrap else env)
     env.close()
 
 
+@pytest.mark.parametrize("unwrap", [False, True], ids=["make", "unwrapped"])
 @pytest.mark.parametrize("env_id", IDS)
-def test_sb3_check_env(env_id):
+def test_sb3_check_env(env_id, unwrap):
     sb3_checker = pytest.importorskip("stable_baselines3.common.env_checker")
-    env = gym.make(env_id).unwrapped
+    env = gym.make(env_id)
     with warnings.catch_warnings():
         warnings.simplefilter("error", UserWarning)  # our spaces must not look like images etc.
         warnings.filterwarnings("ignore", message=".*GoalEnv.*")
-        sb3_checker.check_env(env, warn=True)
+        sb3_checker.check_env(env.unwrapped if unwrap else env, warn=True)
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_compute_reward_through_the_wrappers(env_id):
+    env = gym.make(env_id)
+    obs, _ = env.reset(seed=3)
+    obs, reward, _, _, info = env.step(env.action_space.sample())
+    assert reward == env.compute_reward(obs["achieved_goal"], obs["desired_goal"], info)
+    batch = env.compute_reward(np.stack([obs["achieved_goal"]] * 3), np.stack([obs["desired_goal"]] * 3), [info] * 3)
+    assert batch.shape == (3,) and np.all(batch == reward)
+    again = gym.make(env.spec)  # the spec records the wrapper; make rebuilds the same stack, once
+    assert [type(w).__name__ for w in _stack(again)] == [type(w).__name__ for w in _stack(env)]
+    assert [type(w).__name__ for w in _stack(env)][:2] == ["ForwardComputeReward", "TimeLimit"]
+
+
+def _stack(env):
+    while isinstance(env, gym.Wrapper):
+        yield env
+        env = env.env
+    yield env
+
+
+@pytest.mark.parametrize("env_id", IDS)
+def test_render_fps_is_one_frame_per_step(env_id):
+    env = gym.make(env_id)
+    assert env.metadata["render_fps"] == 1.0 / env.unwrapped.dt == type(env.unwrapped).metadata["render_fps"]
+    slow = gym.make(env_id, dt=0.1)
+    assert slow.metadata["render_fps"] == 10.0 and type(slow.unwrapped).metadata["render_fps"] == 20
 
 
 @pytest.mark.parametrize("env_id", IDS)
