@@ -167,3 +167,38 @@ def fmt_expand(fwd_ptr, fwd_idx, fwd_cost, edge_src, edge_state, cost, parent, s
             counters[0] = z
             counters[1] = size
             return PAUSED, 0
+
+
+_warm = False
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the kernel once per process, on a two-node graph.
+
+    Every argument has the type :meth:`planners.fmt.FMTStar.solve` passes (int64
+    CSR arrays, int8 states, C-contiguous float64 points and boxes), so the
+    specialisation compiled here is the one the planner runs, outside its clock.
+
+    Example:
+        >>> from planners import _fmt_kernel
+        >>> _fmt_kernel.warm_up()
+        >>> len(_fmt_kernel.fmt_expand.signatures)
+        1
+    """
+    global _warm
+    if _warm:
+        return
+    ptr = np.array([0, 1, 2], dtype=np.int64)
+    idx = np.array([1, 0], dtype=np.int64)
+    costs = np.ones(2)
+    src = np.array([0, 1], dtype=np.int64)
+    cost = np.array([0.0, np.inf])
+    status = np.array([OPEN, UNVISITED], dtype=np.int8)
+    cand_ptr = np.array([0, 1, 2], dtype=np.int64)
+    cand_key, cand_edge, cand_size = np.zeros(2), np.zeros(2, dtype=np.int64), np.zeros(2, dtype=np.int64)
+    offer_edges(0, ptr, idx, costs, cost, status, cand_ptr, cand_key, cand_edge, cand_size)
+    fmt_expand(ptr, idx, costs, src, np.zeros(2, dtype=np.int8), cost, np.full(2, -1, dtype=np.int64), status,
+               np.array([False, True]), np.zeros(3), np.zeros(3, dtype=np.int64), cand_ptr, cand_key, cand_edge,
+               cand_size, np.zeros(4, dtype=np.int64), np.zeros(2, dtype=np.int64), 256, True,
+               np.array([[0.0, 0.0], [1.0, 0.0]]), np.full((1, 2), 5.0), np.full((1, 2), 6.0))
+    _warm = True

@@ -22,6 +22,18 @@ from planners.samplers.base import Sampler
 from planners.samplers.uniform import UniformSampler
 
 
+def knn_count(n: int, dim: int, eta: float = 0.1) -> int:
+    """k-nearest neighbour count k_n = (1+η)·2^d·e·(1+1/d)·log n (Karaman & Frazzoli's k-PRM*).
+
+    Example:
+        >>> from planners.base import knn_count
+        >>> knn_count(1000, 2)
+        124
+    """
+    n = max(int(n), 2)
+    return max(1, int(math.ceil((1 + eta) * (2**dim) * math.e * (1 + 1 / dim) * math.log(n))))
+
+
 class Budget:
     """A time limit (seconds, or None) measured from construction."""
 
@@ -104,6 +116,27 @@ class Planner(ABC):
         if fraction is None:
             return self.problem.free_measure()
         return self.problem.space.measure * min(max(float(fraction), 1e-6), 1.0)
+
+    @staticmethod
+    def radius_formula(n: int, dim: int, ratio: float, eta: float) -> float:
+        """The planner's connection radius for ``n`` states (its own constant, as OMPL's ``calculateRadius``).
+
+        Args:
+            n: number of states (clamped to >= 2).
+            dim: the dimension D of the connection model's cost balls (``connection.ball_dim``).
+            ratio: μ(X_free) over the unit cost ball's measure (``connection.ball_ratio``).
+            eta: the inflation η.
+        """
+        raise NotImplementedError("this planner has no connection-radius formula")
+
+    def connection_radius(self, n: int, free_measure: float) -> float:
+        """:meth:`radius_formula` for ``n`` states and μ(X_free) = ``free_measure``, with the planner's ``eta``."""
+        conn = self.problem.connection
+        return self.radius_formula(n, conn.ball_dim, conn.ball_ratio(free_measure), self.eta)
+
+    def warm_up(self) -> None:
+        """Compile every kernel a solve can run, once per process; ``solve`` calls it before starting its clock."""
+        self.problem.warm_up()
 
     @abstractmethod
     def solve(self, n_samples: int | None = None, time_limit: float | None = None) -> PlanResult:

@@ -7,7 +7,7 @@ total cost of a solution through them, checking each edge for collision only
 when it is popped (lazily). Once a solution of cost ``c_best`` exists, states
 that cannot improve it (``g_hat + h_hat >= c_best``) are pruned and new samples
 are kept only inside that informed set. The connection radius is
-``problem.connection.radius(q, λ, planner="bit")`` with ``q`` the number of
+:meth:`BITStar.radius_formula` (PRM*'s constant) for ``q`` states, with ``q`` the number of
 states (tree plus samples) and ``λ`` the measure of the informed set, estimated
 from the fraction of valid draws that fell inside it.
 
@@ -133,7 +133,7 @@ class BITStar(Planner):
         seed: reseeds the sampler at every ``solve``.
         goal_samples: goal states among the samples (the center is one of them).
         batch_size: states kept per batch.
-        eta: the radius's safety factor η in ``connection.radius``.
+        eta: the radius's safety factor η in :meth:`radius_formula`.
 
     Example:
         >>> from planners.core import box_world_problem
@@ -156,6 +156,18 @@ class BITStar(Planner):
         require_geometric(problem, "BIT*")
         self.batch_size = positive_int(batch_size, "batch_size", minimum=1)
         self.eta = positive(eta, "eta", allow_zero=True)
+
+    @staticmethod
+    def radius_formula(n: int, dim: int, ratio: float, eta: float) -> float:
+        """PRM*'s radius (1+η)·2·(1+1/D)^(1/D)·ratio^(1/D)·(log n / n)^(1/D), as Gammell et al. 2015 use.
+
+        Example:
+            >>> from planners.bit_star import BITStar
+            >>> round(BITStar.radius_formula(1000, 2, 1.0, 0.1), 6)
+            0.223943
+        """
+        n = max(int(n), 2)
+        return (1 + eta) * 2 * (1 + 1 / dim) ** (1 / dim) * ratio ** (1 / dim) * (math.log(n) / n) ** (1 / dim)
 
     # ------------------------------------------------------------------ heuristics
     def _goal_cost_radius(self, goal_states: np.ndarray) -> float:
@@ -181,6 +193,7 @@ class BITStar(Planner):
         Returns:
             The best path found; ``trace`` rows are (samples drawn, seconds, best cost).
         """
+        self.warm_up()
         budget_n, budget = check_budget(n_samples, time_limit)
         self._reset_sampler()
         problem, conn = self.problem, self.problem.connection
@@ -266,7 +279,7 @@ class BITStar(Planner):
                 n = S.n
                 S.old[:n] = S.in_tree[:n]
                 measure = self._free_measure() * rate
-                radius = conn.radius(n, measure, planner="bit", eta=self.eta)
+                radius = self.connection_radius(n, measure)
                 graph = conn.neighbor_graph(S.x[:n], radius)
                 # g_hat(v) + c(v, x) + h_hat(x) per edge, and how many sample edges could help each vertex
                 src = graph.sources()

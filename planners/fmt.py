@@ -11,10 +11,11 @@ Neighbours come from the problem's connection model (the forward sets of the
 cost-ball graph; an ``x`` finds its cheapest open parent in a min-heap of the
 edges its open in-neighbours offered it when they opened, which keeps the work
 O(E log E) where samples crowd), so the same code is kinodynamic FMT*
-(Schmerling et al. 2015) on the double integrator. Radius: ``connection.radius(n, μ(X_free),
-"fmt", eta)`` — for straight lines r_n = (1+η)·2·(1/d)^(1/d)·(μ(X_free)/ζ_d)^(1/d)·(log n/n)^(1/d)
-with μ(X_free) estimated from the sampler's acceptance rate; or a fixed
-``radius``; or ``neighbors="knn"`` with k_n = (1+η)·2^d·e·(1+1/d)·log n.
+(Schmerling et al. 2015) on the double integrator. Radius: :meth:`FMTStar.radius_formula`,
+r_n = (1+η)·2·(1/D)^(1/D)·(μ(X_free)/κ)^(1/D)·(log n/n)^(1/D), where the connection
+model gives D and κ (its cost balls' dimension and unit measure: d and ζ_d for
+straight lines) and μ(X_free) is estimated from the sampler's acceptance rate; or
+a fixed ``radius``; or ``neighbors="knn"`` with k_n = (1+η)·2^d·e·(1+1/d)·log n.
 
 Edge checks are lazy: only the one edge each connection needs is checked. For
 the exact straight-segment validator among boxes the check runs inside the
@@ -33,15 +34,16 @@ Example:
 
 from __future__ import annotations
 
+import math
 import time
 
 import numpy as np
 
 from planners import _fmt_kernel as K
-from planners.base import Budget, Planner, extract_path
+from planners.base import Budget, Planner, draw_samples, extract_path, knn_count
 from planners.core.motion import SegmentBoxValidator
 from planners.core.problem import PlanningProblem
-from planners.core.validation import RngLike, positive, positive_int
+from planners.core.validation import RngLike, c_array, positive, positive_int
 from planners.errors import InvalidInput
 from planners.result import PlanResult, Status
 from planners.samplers.base import Sampler
@@ -84,8 +86,25 @@ class FMTStar(Planner):
         self.lazy = lazy
         super().__init__(problem, sampler, seed=seed, goal_samples=goal_samples)
 
+    @staticmethod
+    def radius_formula(n: int, dim: int, ratio: float, eta: float) -> float:
+        """FMT*'s r_n = (1+η)·2·(1/D)^(1/D)·ratio^(1/D)·(log n / n)^(1/D) (Janson et al. 2015).
+
+        Example:
+            >>> from planners.fmt import FMTStar
+            >>> round(FMTStar.radius_formula(1000, 2, 1.0, 0.1), 6)
+            0.129293
+        """
+        n = max(int(n), 2)
+        return (1 + eta) * 2 * (1 / dim) ** (1 / dim) * ratio ** (1 / dim) * (math.log(n) / n) ** (1 / dim)
+
+    def warm_up(self) -> None:
+        super().warm_up()
+        K.warm_up()
+
     def solve(self, n_samples: int | None = 1000, time_limit: float | None = None) -> PlanResult:
         """Plan with ``n_samples`` samples (drawn at once), stopping early at ``time_limit`` seconds."""
+        self.warm_up()
         if n_samples is None:
             raise InvalidInput("n_samples", "a number of samples (FMT* draws them all up front)", None)
         n_samples = positive_int(n_samples, "n_samples")
@@ -97,11 +116,11 @@ class FMTStar(Planner):
         split = {}
 
         t = time.perf_counter()
-        samples = np.asarray(self.sampler.sample(n_samples), dtype=np.float64)
+        samples = draw_samples(self.sampler, n_samples, problem.dim)
         goal_states = self._goal_states()
         states = np.concatenate([problem.start[None], samples, goal_states])
         n = states.shape[0]
-        is_goal = problem.goal.contains(states)
+        is_goal = c_array(problem.goal.contains(states), np.bool_)
         is_goal[0] = problem.goal.contains_state(problem.start)
         split["sampling_s"] = time.perf_counter() - t
 
@@ -113,7 +132,7 @@ class FMTStar(Planner):
             used_radius = float("nan")
         else:
             n_radius = self._radius_count(n, samples.shape[0])
-            used_radius = self.radius or conn.radius(n_radius, self._free_measure(), "fmt", self.eta)
+            used_radius = self.radius or self.connection_radius(n_radius, self._free_measure())
             fwd = conn.neighbor_graph(states, used_radius)
         split["neighbors_s"] = time.perf_counter() - t
 
@@ -187,8 +206,6 @@ class FMTStar(Planner):
         return result
 
     def _knn(self, n: int) -> int:
-        from planners.core.connection import knn_count
-
         return knn_count(n, self.problem.dim, self.eta)
 
     def _check_edges(self, states, fwd, edge_src, ids) -> np.ndarray:

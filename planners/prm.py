@@ -3,9 +3,10 @@
 Every pair of states within the PRM* radius (in cost) is a candidate edge; all
 candidates are collision-checked in one batched call (the roadmap needs them
 all), then the cheapest path from the start to any goal-region node is found by
-``scipy.sparse.csgraph.dijkstra``. Radius: ``connection.radius(n, μ(X_free),
-"prm", eta)`` — for straight lines (1+η)·2·(1+1/d)^(1/d)·(μ(X_free)/ζ_d)^(1/d)·(log n/n)^(1/d);
-or a fixed ``radius``; or ``neighbors="knn"`` (k-PRM*, k_n = (1+η)·2^d·e·(1+1/d)·log n).
+``scipy.sparse.csgraph.dijkstra``. Radius: :meth:`PRMStar.radius_formula`,
+(1+η)·2·(1+1/D)^(1/D)·(μ(X_free)/κ)^(1/D)·(log n/n)^(1/D) with D and κ from the
+connection model (d and ζ_d for straight lines); or a fixed ``radius``; or
+``neighbors="knn"`` (k-PRM*, k_n = (1+η)·2^d·e·(1+1/d)·log n).
 
 Anytime mode (``batch=...``): samples arrive in batches; after each batch the
 roadmap is rebuilt at the new radius (edge checks already done are reused) and
@@ -22,12 +23,13 @@ Example:
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
-from planners.base import Budget, Planner, extract_path
-from planners.core.connection import knn_count
+from planners.base import Budget, Planner, draw_samples, extract_path, knn_count
 from planners.core.graph import NeighborGraph
 from planners.core.problem import PlanningProblem
 from planners.core.validation import RngLike, positive, positive_int
@@ -64,6 +66,18 @@ class PRMStar(Planner):
         self.batch = None if batch is None else positive_int(batch, "batch")
         super().__init__(problem, sampler, seed=seed, goal_samples=goal_samples)
 
+    @staticmethod
+    def radius_formula(n: int, dim: int, ratio: float, eta: float) -> float:
+        """PRM*'s r_n = (1+η)·2·(1+1/D)^(1/D)·ratio^(1/D)·(log n / n)^(1/D) (Karaman & Frazzoli 2011).
+
+        Example:
+            >>> from planners.prm import PRMStar
+            >>> round(PRMStar.radius_formula(1000, 2, 1.0, 0.1), 6)
+            0.223943
+        """
+        n = max(int(n), 2)
+        return (1 + eta) * 2 * (1 + 1 / dim) ** (1 / dim) * ratio ** (1 / dim) * (math.log(n) / n) ** (1 / dim)
+
     def clear(self) -> None:
         super().clear()
         self.graph: NeighborGraph | None = None
@@ -75,6 +89,7 @@ class PRMStar(Planner):
             raise InvalidInput("budget", "n_samples and/or time_limit", None)
         if n_samples is not None:
             n_samples = positive_int(n_samples, "n_samples")
+        self.warm_up()
         budget = Budget(time_limit)
         problem = self.problem
         self._reset_sampler()
@@ -94,7 +109,7 @@ class PRMStar(Planner):
             k = batch if n_samples is None else min(batch, n_samples - samples.shape[0])
             if grow:
                 batch = max(batch, samples.shape[0])  # the roadmap doubles each round
-            samples = np.concatenate([samples, np.asarray(self.sampler.sample(k), dtype=np.float64)])
+            samples = np.concatenate([samples, draw_samples(self.sampler, k, problem.dim)])
             states = np.concatenate([fixed, goal_states, samples])
             cost, path = self._search(states, checked, samples.shape[0])
             if cost < best_cost:
@@ -119,7 +134,7 @@ class PRMStar(Planner):
         if self.neighbors == "knn":
             graph = conn.neighbor_graph_knn(states, knn_count(n, problem.dim, self.eta))
         else:
-            r = self.radius or conn.radius(self._radius_count(n, n_sampled), self._free_measure(), "prm", self.eta)
+            r = self.radius or self.connection_radius(self._radius_count(n, n_sampled), self._free_measure())
             graph = conn.neighbor_graph(states, r)
         src, dst = graph.sources(), graph.indices
         # node ids are stable across batches (start, goal states, then samples in draw order),

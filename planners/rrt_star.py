@@ -4,9 +4,8 @@ The tree grows from the start: each sample from the planner's one sampler is a
 steering target; the nearest tree node steps towards it by at most ``range``
 (cost units), the new node picks the cheapest collision-free parent among its
 near set, then rewires the near nodes through itself when that is cheaper.
-The near-set radius is ``problem.connection.radius(n, μ(X_free), planner="rrt")``
-(:func:`planners.core.connection.rrt_star_radius`, ``n`` = tree size) capped by
-``range``, as in OMPL's RRT*.
+The near-set radius is :meth:`RRTStar.radius_formula` (``n`` = tree size) capped
+by ``range``, as in OMPL's RRT*.
 
 Geometric only: the connection model must be straight (``connection.straight``)
 and symmetric, because steering interpolates on the segment and a rewired edge
@@ -106,7 +105,7 @@ class RRTStar(Planner):
             bounds' diagonal (OMPL's ``range`` default, 0.2 x the space's maximum
             extent).
         goal_bias: probability in [0, 1) of steering to a goal state.
-        eta: the radius's safety factor η in ``connection.radius``.
+        eta: the radius's safety factor η in :meth:`radius_formula`.
         sample_batch: samples drawn per ``sampler.sample`` call.
 
     Example:
@@ -137,6 +136,19 @@ class RRTStar(Planner):
         self.eta = positive(eta, "eta", allow_zero=True)
         self.sample_batch = positive_int(sample_batch, "sample_batch", minimum=1)
 
+    @staticmethod
+    def radius_formula(n: int, dim: int, ratio: float, eta: float) -> float:
+        """RRT*'s shrinking radius (1+η)·(2(1+1/D))^(1/D)·ratio^(1/D)·(log n / n)^(1/D).
+
+        Example:
+            >>> from planners.rrt_star import RRTStar
+            >>> round(RRTStar.radius_formula(1000, 2, 1.0, 0.1), 6)
+            0.158351
+        """
+        n = max(int(n), 2)
+        gamma = (2 * (1 + 1 / dim)) ** (1 / dim) * ratio ** (1 / dim)
+        return (1 + eta) * gamma * (math.log(n) / n) ** (1 / dim)
+
     def step_size(self) -> float:
         """The steering step in cost units (``range``, or its default)."""
         if self.range is not None:
@@ -154,6 +166,7 @@ class RRTStar(Planner):
         Returns:
             The best path found; ``trace`` rows are (samples used, seconds, best cost).
         """
+        self.warm_up()
         budget_n, budget = check_budget(n_samples, time_limit)
         self._reset_sampler()
         rng = planner_rng(self.seed)
@@ -201,7 +214,7 @@ class RRTStar(Planner):
             state_checks += 1
             if not problem.is_valid(x_new[None])[0]:
                 continue
-            radius = min(step, conn.radius(n + 1, self._free_measure(), planner="rrt", eta=self.eta))
+            radius = min(step, self.connection_radius(n + 1, self._free_measure()))
             near_mask = dist <= radius
             near_mask[nearest] = True
             near = np.flatnonzero(near_mask)

@@ -1,7 +1,7 @@
 """The problem core: OMPL's boundaries, batched. See each module for its example."""
 
 from planners.core.boxes import BoxObstacles
-from planners.core.connection import ConnectionModel, StraightLine, fmt_radius, knn_count, prm_radius, rrt_star_radius
+from planners.core.connection import ConnectionModel, StraightLine, unit_ball_volume
 from planners.core.goal import BallGoal, BoxGoal, GoalRegion
 from planners.core.graph import NeighborGraph
 from planners.core.motion import ConservativeMotionValidator, DiscreteMotionValidator, MotionValidator, SegmentBoxValidator
@@ -11,5 +11,5 @@ from planners.core.space import BoxStateSpace
 __all__ = [
     "BallGoal", "BoxGoal", "ConservativeMotionValidator", "BoxObstacles", "BoxStateSpace", "ConnectionModel", "DiscreteMotionValidator",
     "GoalRegion", "MotionValidator", "NeighborGraph", "PlanningProblem", "SegmentBoxValidator", "StraightLine",
-    "box_world_problem", "fmt_radius", "knn_count", "prm_radius", "rrt_star_radius",
+    "box_world_problem", "unit_ball_volume",
 ]

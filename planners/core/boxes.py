@@ -20,8 +20,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from planners.core.validation import c_array
 from planners.errors import InvalidInput
-
 
 
 @njit(cache=True)
@@ -83,6 +83,31 @@ def _segments_free_kernel(pa, pb, lo, hi, out):
         out[i] = segment_free_one(pa[i], pb[i], lo, hi)
 
 
+_warm = False
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the box kernels once per process, on tiny inputs.
+
+    The inputs have the types every caller passes (C-contiguous, writable
+    float64 points and corners, a bool output), so later calls reuse these
+    specialisations and planners' clocks never include compilation.
+
+    Example:
+        >>> from planners.core import boxes
+        >>> boxes.warm_up()
+        >>> len(boxes._segments_free_kernel.signatures)
+        1
+    """
+    global _warm
+    if _warm:
+        return
+    pts, lo, hi = np.zeros((1, 2)), np.ones((1, 2)), np.full((1, 2), 2.0)
+    _points_in_boxes_kernel(pts, lo, hi, np.zeros(1, dtype=bool))
+    _segments_free_kernel(pts, pts.copy(), lo, hi, np.zeros(1, dtype=bool))
+    _warm = True
+
+
 class BoxObstacles:
     """A set of closed axis-aligned boxes, a validity checker for point states.
 
@@ -110,8 +135,8 @@ class BoxObstacles:
         self.dims = np.asarray(dims, dtype=np.intp)
         if self.dims.size != lo.shape[1] and lo.shape[0] > 0:
             raise InvalidInput("boxes", f"corners with {self.dims.size} coordinates (dims)", lo.shape)
-        self.lo = lo
-        self.hi = hi
+        self.lo = c_array(lo)  # the layout the kernels are compiled for
+        self.hi = c_array(hi)
 
     @property
     def count(self) -> int:
@@ -130,8 +155,12 @@ class BoxObstacles:
         out = np.zeros(n, dtype=bool)
         if self.count == 0 or n == 0:
             return out
-        _points_in_boxes_kernel(np.ascontiguousarray(pts), self.lo, self.hi, out)
+        _points_in_boxes_kernel(c_array(pts), self.lo, self.hi, out)
         return out
+
+    def warm_up(self) -> None:
+        """Compile the box kernels, once per process (:func:`warm_up`)."""
+        warm_up()
 
     def is_valid(self, states) -> np.ndarray:
         """Which states are collision-free: (n, d) -> (n,) bool."""
@@ -153,7 +182,7 @@ class BoxObstacles:
         free = np.ones(m, dtype=bool)
         if self.count == 0 or m == 0:
             return free
-        _segments_free_kernel(np.ascontiguousarray(pa), np.ascontiguousarray(pb), self.lo, self.hi, free)
+        _segments_free_kernel(c_array(pa), c_array(pb), self.lo, self.hi, free)
         return free
 
     def occupancy_grid(self, low, high, cells: int = 11) -> np.ndarray:

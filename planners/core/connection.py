@@ -14,6 +14,8 @@ Example:
     >>> pts, edge = line.discretize(np.zeros((1, 2)), np.array([[1.0, 0.0]]), resolution=0.5)
     >>> pts[:, 0].tolist(), edge.tolist()
     ([0.0, 0.5, 1.0], [0, 0, 0])
+    >>> line.ball_dim, round(line.ball_ratio(3.141592653589793), 12)   # cost balls are discs
+    (2, 1.0)
 """
 
 from __future__ import annotations
@@ -24,42 +26,20 @@ from abc import ABC, abstractmethod
 import numpy as np
 from scipy.spatial import cKDTree
 
+from planners.core import graph
 from planners.core.graph import NeighborGraph
 from planners.errors import InvalidInput
 
 
 def unit_ball_volume(d: int) -> float:
-    """Volume ζ_d of the d-dimensional unit ball."""
+    """Volume ζ_d of the d-dimensional Euclidean unit ball.
+
+    Example:
+        >>> from planners.core.connection import unit_ball_volume
+        >>> round(unit_ball_volume(2), 6)   # π
+        3.141593
+    """
     return math.pi ** (d / 2) / math.gamma(d / 2 + 1)
-
-
-def fmt_radius(n: int, dim: int, free_measure: float, eta: float = 0.1) -> float:
-    """FMT*'s radius r_n = (1+η)·2·(1/d)^(1/d)·(μ(X_free)/ζ_d)^(1/d)·(log n / n)^(1/d) (Janson et al. 2015)."""
-    n = max(int(n), 2)
-    return (1 + eta) * 2 * (1 / dim) ** (1 / dim) * (free_measure / unit_ball_volume(dim)) ** (1 / dim) * (math.log(n) / n) ** (1 / dim)
-
-
-def prm_radius(n: int, dim: int, free_measure: float, eta: float = 0.1) -> float:
-    """PRM*'s radius (1+η)·2·(1+1/d)^(1/d)·(μ(X_free)/ζ_d)^(1/d)·(log n / n)^(1/d) (Karaman & Frazzoli 2011)."""
-    n = max(int(n), 2)
-    return (1 + eta) * 2 * (1 + 1 / dim) ** (1 / dim) * (free_measure / unit_ball_volume(dim)) ** (1 / dim) * (math.log(n) / n) ** (1 / dim)
-
-
-def rrt_star_radius(n: int, dim: int, free_measure: float, eta: float = 0.1) -> float:
-    """RRT*'s shrinking radius (1+η)·(2(1+1/d))^(1/d)·(μ(X_free)/ζ_d)^(1/d)·(log n / n)^(1/d)."""
-    n = max(int(n), 2)
-    gamma = (2 * (1 + 1 / dim)) ** (1 / dim) * (free_measure / unit_ball_volume(dim)) ** (1 / dim)
-    return (1 + eta) * gamma * (math.log(n) / n) ** (1 / dim)
-
-
-def knn_count(n: int, dim: int, eta: float = 0.1) -> int:
-    """k-nearest neighbour count k_n = (1+η)·2^d·e·(1+1/d)·log n (Karaman & Frazzoli's k-PRM*)."""
-    n = max(int(n), 2)
-    return max(1, int(math.ceil((1 + eta) * (2**dim) * math.e * (1 + 1 / dim) * math.log(n))))
-
-
-# BIT* uses the PRM* constant (Gammell et al. 2015)
-_RADIUS = {"fmt": fmt_radius, "prm": prm_radius, "rrt": rrt_star_radius, "bit": prm_radius}
 
 
 class ConnectionModel(ABC):
@@ -119,13 +99,24 @@ class ConnectionModel(ABC):
         pts, _ = self.discretize(path[:-1], path[1:], resolution)
         return pts
 
-    def radius(self, n: int, free_measure: float, planner: str = "fmt", eta: float = 0.1) -> float:
-        """Connection radius (in cost units) for ``n`` samples; see :func:`fmt_radius`."""
-        try:
-            formula = _RADIUS[planner]
-        except KeyError:
-            raise InvalidInput("planner", f"one of {sorted(_RADIUS)}", planner) from None
-        return formula(n, self.dim, free_measure, eta)
+    # Measures of the cost balls, which the planners' radius formulas read (each
+    # planner owns its constant, as OMPL's FMT::calculateRadius does).
+    @property
+    def ball_dim(self) -> int:
+        """Dimension D of the cost balls: the measure of {x1 : cost(x0, x1) <= r} grows as r^D (d for a norm)."""
+        return self.dim
+
+    def unit_ball_measure(self) -> float:
+        """Measure of the unit cost ball {x1 : cost(x0, x1) <= 1} (ζ_d, the Euclidean unit ball's, by default)."""
+        return unit_ball_volume(self.ball_dim)
+
+    def ball_ratio(self, free_measure: float) -> float:
+        """μ(X_free) in units of the unit cost ball's measure: the ratio the radius formulas read."""
+        return free_measure / self.unit_ball_measure()
+
+    def warm_up(self) -> None:
+        """Compile the kernels the model's methods run (the neighbour graph's, here), once per process."""
+        graph.warm_up()
 
 
 class StraightLine(ConnectionModel):

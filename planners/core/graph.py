@@ -19,6 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
+from planners.core.validation import c_array
+
 
 @njit(cache=True)
 def _csr_fill(n, src, dst, costs):
@@ -37,6 +39,24 @@ def _csr_fill(n, src, dst, costs):
         out_costs[k] = costs[e]
         fill[src[e]] = k + 1
     return indptr, indices, out_costs
+
+
+_warm = False
+
+
+def warm_up() -> None:
+    """Compile (or load from numba's cache) the CSR kernel once per process, on inputs of the types used.
+
+    Example:
+        >>> from planners.core import graph
+        >>> graph.warm_up()
+        >>> len(graph._csr_fill.signatures)
+        1
+    """
+    global _warm
+    if not _warm:
+        _csr_fill(2, np.zeros(1, dtype=np.int64), np.ones(1, dtype=np.int64), np.ones(1))
+        _warm = True
 
 
 @dataclass(frozen=True)
@@ -58,9 +78,9 @@ class NeighborGraph:
     @classmethod
     def from_edges(cls, n: int, src: np.ndarray, dst: np.ndarray, costs: np.ndarray) -> "NeighborGraph":
         """Build from edge lists (any order; edges of one source keep their given order)."""
-        src = np.ascontiguousarray(src, dtype=np.int64)
-        dst = np.ascontiguousarray(dst, dtype=np.int64)
-        costs = np.ascontiguousarray(costs, dtype=np.float64)
+        src = c_array(src, np.int64)
+        dst = c_array(dst, np.int64)
+        costs = c_array(costs, np.float64)
         indptr, indices, out_costs = _csr_fill(int(n), src, dst, costs)
         return cls(int(n), indptr, indices, out_costs)
 

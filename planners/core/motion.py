@@ -38,6 +38,9 @@ class MotionValidator:
         """Single-edge version of :meth:`check_motions`."""
         return bool(self.check_motions(np.asarray(a, dtype=float)[None], np.asarray(b, dtype=float)[None])[0])
 
+    def warm_up(self) -> None:
+        """Compile the kernels :meth:`check_motions` runs, once per process (default: none)."""
+
 
 class DiscreteMotionValidator(MotionValidator):
     """Checks states along each connection's trajectory every ``resolution`` (state-space units).
@@ -65,6 +68,13 @@ class DiscreteMotionValidator(MotionValidator):
         bad = ~self.is_valid(pts)
         return np.bincount(edge[bad], minlength=m) == 0
 
+    def warm_up(self) -> None:
+        """Warm up the connection model and, when it can say, the validity checker."""
+        self.connection.warm_up()
+        warm = getattr(self.is_valid, "warm_up", None)
+        if callable(warm):
+            warm()
+
 
 class SegmentBoxValidator(MotionValidator):
     """Exact straight-segment test among axis-aligned boxes (slab method), within convex bounds.
@@ -89,6 +99,45 @@ class SegmentBoxValidator(MotionValidator):
         inside = np.all((a >= self.low) & (a <= self.high) & (b >= self.low) & (b <= self.high), axis=1)
         return inside & self.boxes.segments_free(a, b)
 
+    def warm_up(self) -> None:
+        self.boxes.warm_up()
+
+
+class InflatedBoxValidity:
+    """Validity of states against boxes inflated by ``margin`` within bounds shrunk by it (a picklable callable).
+
+    Args:
+        boxes: the obstacles (in the positions ``boxes.dims``).
+        low, high: the state bounds.
+        margin: the inflation of the boxes and the shrinkage of the bounds on ``shrink_dims``.
+        shrink_dims: the coordinates whose bounds shrink (the positions).
+
+    Example:
+        >>> import numpy as np
+        >>> from planners.core.boxes import BoxObstacles
+        >>> from planners.core.motion import InflatedBoxValidity
+        >>> valid = InflatedBoxValidity(BoxObstacles([[0.4, 0.4]], [[0.6, 0.6]]), [0, 0], [1, 1], 0.05, [0, 1])
+        >>> valid(np.array([[0.36, 0.5], [0.3, 0.5], [0.98, 0.5]])).tolist()
+        [False, True, False]
+    """
+
+    def __init__(self, boxes: BoxObstacles, low, high, margin: float, shrink_dims):
+        self.margin = positive(margin, "margin", allow_zero=True)
+        self.boxes = BoxObstacles(boxes.lo - self.margin, boxes.hi + self.margin, dims=boxes.dims)
+        self.low = np.array(low, dtype=np.float64)
+        self.high = np.array(high, dtype=np.float64)
+        self.low[shrink_dims] += self.margin
+        self.high[shrink_dims] -= self.margin
+
+    def __call__(self, states: np.ndarray) -> np.ndarray:
+        ok = np.all((states >= self.low) & (states <= self.high), axis=1)
+        if ok.any():
+            ok[ok] = self.boxes.is_valid(states[ok])
+        return ok
+
+    def warm_up(self) -> None:
+        self.boxes.warm_up()
+
 
 class ConservativeMotionValidator(DiscreteMotionValidator):
     """Discrete checks of double-integrator trajectories that provably miss no contact.
@@ -111,20 +160,9 @@ class ConservativeMotionValidator(DiscreteMotionValidator):
     def __init__(self, boxes: BoxObstacles, space: BoxStateSpace, connection, resolution: float):
         margin = 0.5 * positive(resolution, "resolution")
         k = connection.k
-        inflated = BoxObstacles(boxes.lo - margin, boxes.hi + margin, dims=boxes.dims)
-        low, high = space.low.copy(), space.high.copy()
-        low[:k] += margin
-        high[:k] -= margin
         self.vmax = space.high[k:]
         self.vmin = space.low[k:]
-
-        def valid(states: np.ndarray) -> np.ndarray:
-            ok = np.all((states >= low) & (states <= high), axis=1)
-            if ok.any():
-                ok[ok] = inflated.is_valid(states[ok])
-            return ok
-
-        super().__init__(valid, connection, resolution)
+        super().__init__(InflatedBoxValidity(boxes, space.low, space.high, margin, np.arange(k)), connection, resolution)
 
     def check_motions(self, a, b) -> np.ndarray:
         ok = super().check_motions(a, b)

@@ -90,6 +90,24 @@ class PlanningProblem:
             ok[ok] = self.validity(states[ok])
         return ok
 
+    def warm_up(self) -> None:
+        """Compile the numba kernels this problem's parts run, once per process.
+
+        Planners call it before they start their clocks, so a reported time never
+        includes compilation (or loading compiled code from numba's cache).
+
+        Example:
+            >>> from planners.core.problem import box_world_problem
+            >>> problem = box_world_problem(([0, 0], [1, 1]), [([0.4, 0.4], [0.6, 0.6])], [0.1, 0.1], [0.9, 0.9], 0.05)
+            >>> problem.warm_up()
+            >>> problem.state_checks   # nothing was checked
+            0
+        """
+        self.connection.warm_up()
+        self.motion.warm_up()
+        if self.boxes is not None:
+            self.boxes.warm_up()
+
     def check_motions(self, a, b) -> np.ndarray:
         """Whether each connection ``a[i] -> b[i]`` is collision-free: (m,) bool."""
         return self.motion.check_motions(a, b)

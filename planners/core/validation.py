@@ -31,6 +31,23 @@ def as_generator(rng: RngLike) -> np.random.Generator:
     raise InvalidInput("rng", "a numpy Generator, an integer seed or None", rng)
 
 
+def c_array(value: Any, dtype=np.float64) -> np.ndarray:
+    """``value`` as a writable, C-contiguous array of ``dtype``, copied only when needed.
+
+    The numba kernels are compiled (and warmed up) for exactly this array type;
+    a read-only or strided array would make numba compile another specialisation.
+
+    Example:
+        >>> import numpy as np
+        >>> from planners.core.validation import c_array
+        >>> x = c_array(np.broadcast_to(np.zeros(2), (3, 2)))
+        >>> x.flags.c_contiguous, x.flags.writeable
+        (True, True)
+    """
+    arr = np.ascontiguousarray(value, dtype=dtype)
+    return arr if arr.flags.writeable else arr.copy()
+
+
 def as_states(value: Any, dim: int, name: str = "states") -> np.ndarray:
     """Validate a batch of states: a finite float array of shape (n, dim).
 

@@ -24,6 +24,7 @@ import numpy as np
 from planners.core.validation import RngLike, as_generator, positive
 from planners.errors import InvalidInput
 from planners.samplers.base import Sampler
+from planners.samplers.uniform import UniformSampler
 
 
 class MixtureSampler(Sampler):
@@ -59,6 +60,31 @@ class MixtureSampler(Sampler):
         self.last_counts = (0, 0)
         self.last_from_primary: np.ndarray | None = None
 
+    @classmethod
+    def with_uniform(cls, primary, problem, *, lam: float = 0.5, decay: float = 1.0, seed: int | None = 0) -> "MixtureSampler":
+        """The paper's λ-mixture: ``primary`` for the λ share, uniform over ``problem``'s free space for the rest.
+
+        The one construction of it: the uniform part is seeded ``seed + 1`` and the
+        shuffle ``seed`` (``None`` for both: fresh entropy).
+
+        Args:
+            primary: the sampler that gets the λ share (e.g. a learned sampler).
+            problem: the planning problem the uniform part samples.
+            lam: fraction λ in [0, 1].
+            decay: per-call multiplicative decay of λ.
+            seed: the mixture's seed, or None.
+
+        Example:
+            >>> from planners.core import box_world_problem
+            >>> from planners.samplers import HybridSampler, MixtureSampler
+            >>> problem = box_world_problem(([0, 0], [1, 1]), [([0.4, 0.4], [0.6, 0.6])], [0.1, 0.1], [0.9, 0.9], 0.05)
+            >>> mix = MixtureSampler.with_uniform(HybridSampler(problem, rng=0), problem, lam=0.25, seed=3)
+            >>> mix.sample(8).shape, mix.last_counts
+            ((8, 2), (2, 6))
+        """
+        return cls(primary, UniformSampler(problem, rng=None if seed is None else seed + 1), lam=lam, decay=decay,
+                   rng=seed)
+
     def reset(self, seed: RngLike = None) -> None:
         super().reset(seed)
         self.calls = 0
@@ -72,9 +98,8 @@ class MixtureSampler(Sampler):
         return max(self.lam * self.decay**self.calls, self.lam_min)
 
     def get_params(self) -> dict:
-        sub = lambda s: s.get_params() if hasattr(s, "get_params") else type(s).__name__  # noqa: E731
         return {"type": "MixtureSampler", "lam": self.lam, "decay": self.decay, "lam_min": self.lam_min,
-                "primary": sub(self.primary), "auxiliary": sub(self.auxiliary)}
+                "primary": _params(self.primary), "auxiliary": _params(self.auxiliary)}
 
     def sample(self, n: int) -> np.ndarray:
         n = int(n)
@@ -104,3 +129,8 @@ class MixtureSampler(Sampler):
     def free_fraction(self) -> float | None:
         """The auxiliary (uniform) part's estimate of μ(X_free)/μ(X), if it has one."""
         return getattr(self.auxiliary, "free_fraction", None)
+
+
+def _params(sampler) -> dict | str:
+    """A part's ``get_params()``, or its class name when it has none."""
+    return sampler.get_params() if hasattr(sampler, "get_params") else type(sampler).__name__

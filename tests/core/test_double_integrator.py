@@ -407,15 +407,22 @@ def test_percentile_radius():
 
 
 def test_theory_radius_scaling():
+    from planners.fmt import FMTStar
+    from planners.prm import PRMStar
+
     di = DoubleIntegrator(2)
-    r = [di.radius(n, 4.0) for n in (100, 1000, 10000)]
+
+    def radius(model, n, planner=FMTStar):
+        return planner.radius_formula(n, model.ball_dim, model.ball_ratio(4.0), 0.1)
+
+    r = [radius(di, n) for n in (100, 1000, 10000)]
     assert r[0] > r[1] > r[2] > 0
     D = 6
     scaled = [ri * (n / np.log(n)) ** (1 / D) for ri, n in zip(r, (100, 1000, 10000))]
     assert np.allclose(scaled, scaled[0])
-    assert di.radius(1000, 4.0, "prm") > di.radius(1000, 4.0, "fmt")
+    assert radius(di, 1000, PRMStar) > radius(di, 1000)
     # R = c I scales cost balls' volume by c^{−k}, so the radius by c^{1/3}
-    assert DoubleIntegrator(2, weights=8.0).radius(1000, 4.0) == pytest.approx(2.0 * r[1], rel=1e-12)
+    assert radius(DoubleIntegrator(2, weights=8.0), 1000) == pytest.approx(2.0 * r[1], rel=1e-12)
 
 
 # --------------------------------------------------------------------------- errors
@@ -435,8 +442,8 @@ def test_invalid_inputs():
         di.trajectory(np.zeros((1, 4)), np.ones((1, 4)), [0.0], T=0.0)
     with pytest.raises(InvalidInput, match="t: expected"):
         di.trajectory(np.zeros((2, 4)), np.ones((2, 4)), np.zeros((3, 2)))
-    with pytest.raises(InvalidInput, match="planner"):
-        di.radius(100, 1.0, planner="nope")
+    with pytest.raises(InvalidInput, match="free_measure"):
+        di.ball_ratio(0.0)
     with pytest.raises(InvalidInput, match="q: expected"):
         di.percentile_radius(np.zeros((3, 4)), q=120)
     with pytest.raises(InvalidInput, match="radius"):

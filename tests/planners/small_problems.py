@@ -42,3 +42,20 @@ class RecordingSampler:
     def sample(self, n):
         self.calls.append(n)
         return self.rng.random((n, self.dim))
+
+
+def double_integrator_problem(k=2):
+    """A planar (k = 2) double integrator among two boxes, from rest to rest."""
+    from planners.core import BoxObstacles, BoxStateSpace, ConservativeMotionValidator, PlanningProblem
+    from planners.core.double_integrator import DoubleIntegrator
+    from planners.core.goal import BoxGoal
+
+    lo = np.array([[0.3, 0.0], [0.6, 0.5]])[:, :k]
+    hi = np.array([[0.4, 0.6], [0.7, 1.0]])[:, :k]
+    space = BoxStateSpace([0.0] * k + [-1.0] * k, [1.0] * k + [1.0] * k)
+    boxes = BoxObstacles(lo, hi, dims=np.arange(k))
+    connection = DoubleIntegrator(k)
+    start = np.array([0.1] * k + [0.0] * k)
+    goal = np.array([0.9] * k + [0.0] * k)
+    return PlanningProblem(space, boxes.is_valid, ConservativeMotionValidator(boxes, space, connection, 0.02),
+                           connection, start, BoxGoal(goal, np.array([0.05] * k + [0.25] * k)), boxes=boxes)

@@ -94,10 +94,9 @@ def test_the_radius_counts_only_the_uniform_share_of_a_mixture(wall_problem):
     result = planner.solve(400)
     fixed = result.n_used - 400
     free = planner._free_measure()
-    conn = wall_problem.connection
-    assert result.info["radius"] == pytest.approx(conn.radius(100 + fixed, free, "fmt", conn.default_eta))
-    assert result.info["radius"] > conn.radius(400 + fixed, free, "fmt", conn.default_eta)
+    assert result.info["radius"] == pytest.approx(planner.connection_radius(100 + fixed, free))
+    assert result.info["radius"] > planner.connection_radius(400 + fixed, free)
     # all-learned (λ = 1) has no uniform share: every state counts
     only = MixtureSampler(UniformSampler(wall_problem, rng=1), UniformSampler(wall_problem, rng=2), lam=1.0)
     r1 = FMTStar(wall_problem, only, seed=4).solve(400)
-    assert r1.info["radius"] == pytest.approx(conn.radius(400 + fixed, free, "fmt", conn.default_eta), rel=0.05)
+    assert r1.info["radius"] == pytest.approx(planner.connection_radius(400 + fixed, free), rel=0.05)
