@@ -20,19 +20,12 @@ Example:
 
 from __future__ import annotations
 
+import fcl
 import numpy as np
 
-from planners.errors import InvalidInput, MissingDependency
+from planners.errors import InvalidInput
 
 _POINT_SIZE = 1e-9  # side of the probe box that stands for a point robot
-
-
-def _fcl():
-    try:
-        import fcl
-    except ImportError:  # pragma: no cover - python-fcl is a core dependency
-        raise MissingDependency("python-fcl", "all", "collision checking of robots with extent") from None
-    return fcl
 
 
 class FCLBoxWorld:
@@ -44,7 +37,6 @@ class FCLBoxWorld:
     """
 
     def __init__(self, lo, hi):
-        fcl = _fcl()
         lo = np.asarray(lo, dtype=np.float64)
         hi = np.asarray(hi, dtype=np.float64)
         if lo.ndim != 2 or lo.shape != hi.shape or lo.shape[1] not in (2, 3):
@@ -64,7 +56,6 @@ class FCLBoxWorld:
         self._probe = fcl.CollisionObject(fcl.Box(_POINT_SIZE, _POINT_SIZE, _POINT_SIZE), fcl.Transform())
 
     def _hits(self, obj) -> bool:
-        fcl = _fcl()
         data = fcl.CollisionData(request=fcl.CollisionRequest())
         self.manager.collide(obj, data, fcl.defaultCollisionCallback)
         return bool(data.result.is_collision)
@@ -85,9 +76,9 @@ class FCLBoxWorld:
 
     def collides(self, shapes) -> bool:
         """Whether any of ``shapes`` — ``(fcl geometry, rotation (3, 3), translation (3,))`` — hits a box."""
-        fcl = _fcl()
         for geom, rot, trans in shapes:
-            if self._objects and self._hits(fcl.CollisionObject(geom, fcl.Transform(np.asarray(rot), np.asarray(trans)))):
+            placed = fcl.CollisionObject(geom, fcl.Transform(np.asarray(rot), np.asarray(trans)))
+            if self._objects and self._hits(placed):
                 return True
         return False
 

@@ -49,7 +49,8 @@ def draw_problem(ax, problem: PlanningProblem, samples=None, path=None, tree=Non
     px, py = dims[0], dims[1] if dims.size > 1 else dims[0]
     lo, hi = problem.space.low, problem.space.high
     if problem.boxes is not None:
-        for blo, bhi in zip(np.maximum(problem.boxes.lo, lo[problem.boxes.dims]), np.minimum(problem.boxes.hi, hi[problem.boxes.dims])):
+        box_dims = problem.boxes.dims
+        for blo, bhi in zip(np.maximum(problem.boxes.lo, lo[box_dims]), np.minimum(problem.boxes.hi, hi[box_dims])):
             if three_d:
                 _draw_box3d(ax, blo, bhi)
             else:
@@ -79,7 +80,9 @@ def draw_problem(ax, problem: PlanningProblem, samples=None, path=None, tree=Non
     if three_d:
         ax.scatter(*start[dims], c="red", s=40)
         ax.scatter(*goal[dims], c="blue", s=60)
-        ax.set_xlim(lo[px], hi[px]); ax.set_ylim(lo[py], hi[py]); ax.set_zlim(lo[dims[2]], hi[dims[2]])
+        ax.set_xlim(lo[px], hi[px])
+        ax.set_ylim(lo[py], hi[py])
+        ax.set_zlim(lo[dims[2]], hi[dims[2]])
     else:
         ax.plot(start[px], start[py], "o", color="red", ms=7, zorder=5)
         if radius is not None:
@@ -88,9 +91,11 @@ def draw_problem(ax, problem: PlanningProblem, samples=None, path=None, tree=Non
             tol = getattr(problem.goal, "tolerance", np.full(problem.dim, 0.02))
             ax.add_patch(Rectangle((goal[px] - tol[px], goal[py] - tol[py]), 2 * tol[px], 2 * tol[py], color="blue",
                                    alpha=0.6, zorder=5))
-        ax.set_xlim(lo[px], hi[px]); ax.set_ylim(lo[py], hi[py])
+        ax.set_xlim(lo[px], hi[px])
+        ax.set_ylim(lo[py], hi[py])
         ax.set_aspect("equal")
-    ax.set_xticks([]); ax.set_yticks([])
+    ax.set_xticks([])
+    ax.set_yticks([])
     if title:
         ax.set_title(title, fontsize=9)
 
@@ -98,8 +103,10 @@ def draw_problem(ax, problem: PlanningProblem, samples=None, path=None, tree=Non
 def _draw_box3d(ax, lo, hi):
     x0, y0, z0 = lo
     x1, y1, z1 = hi
-    v = np.array([[x0, y0, z0], [x1, y0, z0], [x1, y1, z0], [x0, y1, z0], [x0, y0, z1], [x1, y0, z1], [x1, y1, z1], [x0, y1, z1]])
-    faces = [[v[i] for i in f] for f in ([0, 1, 2, 3], [4, 5, 6, 7], [0, 1, 5, 4], [2, 3, 7, 6], [1, 2, 6, 5], [0, 3, 7, 4])]
+    v = np.array([[x0, y0, z0], [x1, y0, z0], [x1, y1, z0], [x0, y1, z0],
+                  [x0, y0, z1], [x1, y0, z1], [x1, y1, z1], [x0, y1, z1]])
+    corners = ([0, 1, 2, 3], [4, 5, 6, 7], [0, 1, 5, 4], [2, 3, 7, 6], [1, 2, 6, 5], [0, 3, 7, 4])
+    faces = [[v[i] for i in f] for f in corners]
     ax.add_collection3d(Poly3DCollection(faces, facecolors="0.3", edgecolors="0.1", linewidths=0.3, alpha=0.5))
 
 

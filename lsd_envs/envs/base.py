@@ -136,7 +136,8 @@ class PlanningEnv(gym.Env):
         if not np.all(np.isfinite(act)):
             raise InvalidInput("action", "finite values", act)
         if np.any(act < self.action_space.low - 1e-6) or np.any(act > self.action_space.high + 1e-6):
-            raise InvalidInput("action", f"values in [{self.action_space.low.min()}, {self.action_space.high.max()}]", act)
+            bounds = f"[{self.action_space.low.min()}, {self.action_space.high.max()}]"
+            raise InvalidInput("action", f"values in {bounds}", act)
         nxt = self._move(self.state, act)
         seg_ok = bool(self.problem.space.contains_state(nxt)) and bool(
             self._segment_free(self.state[None], nxt[None])[0])

@@ -26,7 +26,12 @@ from gymnasium import spaces
 
 from lsd_envs.envs.base import PlanningEnv
 from lsd_envs.worlds.double_integrator import (
-    DEFAULT_RESOLUTION, OCCUPANCY_CELLS, SYSTEM, DoubleIntegratorWorld, default_tolerance, double_integrator_bounds,
+    DEFAULT_RESOLUTION,
+    OCCUPANCY_CELLS,
+    SYSTEM,
+    DoubleIntegratorWorld,
+    default_tolerance,
+    double_integrator_bounds,
     goal_tolerance_vector,
 )
 from planners.core.problem import PlanningProblem

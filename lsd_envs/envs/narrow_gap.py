@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+from gymnasium import spaces
 
 from lsd_envs.envs.geometric import GeometricEnv
 from lsd_envs.worlds.box_world import BoxWorldSpec
@@ -49,11 +50,9 @@ class NarrowGapEnv(GeometricEnv):
             raise InvalidInput("gap_width", "a width in (0, 0.5)", gap_width)
         self.gap_width = float(gap_width)
         super().__init__(render_mode, dim=2, n_obstacles=2, goal_radius=goal_radius, **kwargs)
-        from gymnasium import spaces
 
-        entries = dict(self.observation_space.spaces)
-        entries["gap"] = spaces.Box(0.0, 1.0, (1,), dtype=np.float32)
-        self.observation_space = spaces.Dict(entries)
+    def _extra_observation_spaces(self):
+        return {**super()._extra_observation_spaces(), "gap": spaces.Box(0.0, 1.0, (1,), dtype=np.float32)}
 
     def _draw_world(self, rng):
         gap = rng.uniform(0.15, 0.85)

@@ -10,7 +10,12 @@ from lsd_envs.worlds.box_world import BoxWorldSpec, random_box_world
 from lsd_envs.worlds.maze import MazeSpec, maze_world
 from lsd_envs.worlds.narrow_passage import NarrowPassageSpec, narrow_passage_world
 from lsd_envs.worlds.problem_io import (
-    load_planning_problem, load_problem, planning_problem_from_dict, problem_from_dict, problem_to_dict, save_problem,
+    load_planning_problem,
+    load_problem,
+    planning_problem_from_dict,
+    problem_from_dict,
+    problem_to_dict,
+    save_problem,
 )
 
 __all__ = ["BoxWorldSpec", "random_box_world", "load_problem", "save_problem", "problem_from_dict", "problem_to_dict",

@@ -62,8 +62,9 @@ class BoxWorldSpec:
         return box_world_problem((self.low, self.high), self.boxes, self.start, self.goal, self.goal_radius, name=name)
 
 
-def random_box_world(dim: int, rng: RngLike = None, n_boxes: int = 10, side_range=(0.1, 0.25), goal_radius: float = 0.05,
-                     min_start_goal_distance: float = 0.5, clearance: float = 0.02, max_tries: int = 10000) -> BoxWorldSpec:
+def random_box_world(dim: int, rng: RngLike = None, n_boxes: int = 10, side_range=(0.1, 0.25),
+                     goal_radius: float = 0.05, min_start_goal_distance: float = 0.5, clearance: float = 0.02,
+                     max_tries: int = 10000) -> BoxWorldSpec:
     """Draw a random box world in [0, 1]^dim; see the module docstring for the distribution."""
     if int(dim) < 2:
         raise InvalidInput("dim", "an integer >= 2", dim)

@@ -44,8 +44,13 @@ import numpy as np
 from scipy import ndimage
 
 from lsd_envs.worlds.double_integrator import (
-    DEFAULT_RESOLUTION, DoubleIntegratorWorld, default_tolerance, double_integrator_problem, draw_start_goal,
-    goal_tolerance_vector, json_array,
+    DEFAULT_RESOLUTION,
+    DoubleIntegratorWorld,
+    default_tolerance,
+    double_integrator_problem,
+    draw_start_goal,
+    goal_tolerance_vector,
+    json_array,
 )
 from planners.core.problem import PlanningProblem
 from planners.core.validation import RngLike, as_generator, positive, positive_int

@@ -48,8 +48,13 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from lsd_envs.worlds.double_integrator import (
-    DEFAULT_RESOLUTION, DoubleIntegratorWorld, default_tolerance, double_integrator_problem, draw_start_goal,
-    goal_tolerance_vector, json_number,
+    DEFAULT_RESOLUTION,
+    DoubleIntegratorWorld,
+    default_tolerance,
+    double_integrator_problem,
+    draw_start_goal,
+    goal_tolerance_vector,
+    json_number,
 )
 from planners.core.problem import PlanningProblem
 from planners.core.validation import RngLike, as_generator, positive

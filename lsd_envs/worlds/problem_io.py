@@ -29,7 +29,8 @@ from typing import Any
 import numpy as np
 
 from lsd_envs.worlds.box_world import BoxWorldSpec
-from lsd_envs.worlds.double_integrator import SYSTEM as DOUBLE_INTEGRATOR, DoubleIntegratorWorld
+from lsd_envs.worlds.double_integrator import SYSTEM as DOUBLE_INTEGRATOR
+from lsd_envs.worlds.double_integrator import DoubleIntegratorWorld
 from lsd_envs.worlds.maze import MazeSpec
 from lsd_envs.worlds.narrow_passage import NarrowPassageSpec
 from planners.core.files import write_json_atomic  # noqa: F401  (re-exported)
@@ -128,7 +129,8 @@ def read_json_file(path) -> Any:
     try:
         data = json.loads(text)
     except json.JSONDecodeError as err:
-        raise ProblemFileError("file", "valid JSON", f"{err.msg} at line {err.lineno} column {err.colno}", path) from None
+        where = f"{err.msg} at line {err.lineno} column {err.colno}"
+        raise ProblemFileError("file", "valid JSON", where, path) from None
     return data
 
 

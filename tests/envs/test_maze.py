@@ -3,6 +3,7 @@ import json
 import gymnasium as gym
 import numpy as np
 import pytest
+from scipy import ndimage
 
 import lsd_envs  # noqa: F401
 from lsd_envs.envs.maze import MazeEnv
@@ -75,8 +76,6 @@ def test_start_goal_in_free_space_and_velocities_documented():
 
 def test_start_and_goal_share_a_free_region():
     """Checked on an independent fine raster of the boxes (the generator labels cells)."""
-    from scipy import ndimage
-
     cells = 270
     c = (np.arange(cells) + 0.5) / cells
     x, y = np.meshgrid(c, c, indexing="ij")
@@ -86,8 +85,8 @@ def test_start_and_goal_share_a_free_region():
         for lo, hi in spec.boxes:
             free &= ~((x >= lo[0]) & (x <= hi[0]) & (y >= lo[1]) & (y <= hi[1]))
         labels, _ = ndimage.label(free)
-        at = lambda p: labels[int(p[0] * cells), int(p[1] * cells)]  # noqa: E731
-        assert at(spec.start) == at(spec.goal) != 0, f"seed {seed}"
+        start, goal = (labels[int(p[0] * cells), int(p[1] * cells)] for p in (spec.start, spec.goal))
+        assert start == goal != 0, f"seed {seed}"
 
 
 @pytest.mark.parametrize("env_id,complexity", [("lsd/MazeLow-v0", "low"), ("lsd/MazeMedium-v0", "medium"),

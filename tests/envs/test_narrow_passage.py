@@ -8,7 +8,13 @@ from scipy import ndimage
 import lsd_envs  # noqa: F401
 from lsd_envs.envs.narrow_passage import NarrowPassageEnv
 from lsd_envs.worlds.maze import maze_world
-from lsd_envs.worlds.narrow_passage import GAP_NAMES, NarrowPassageSpec, draw_gaps, narrow_passage_boxes, narrow_passage_world
+from lsd_envs.worlds.narrow_passage import (
+    GAP_NAMES,
+    NarrowPassageSpec,
+    draw_gaps,
+    narrow_passage_boxes,
+    narrow_passage_world,
+)
 from lsd_envs.worlds.problem_io import double_integrator_from_dict, planning_problem_from_dict
 from planners.conformance import check_result
 from planners.core.motion import DiscreteMotionValidator

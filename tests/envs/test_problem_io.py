@@ -2,10 +2,11 @@ import json
 
 import numpy as np
 import pytest
-from hypothesis import given, settings, strategies as st
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from lsd_envs.worlds import load_problem, problem_from_dict, problem_to_dict, random_box_world, save_problem
-from planners.errors import ProblemFileError
+from planners.errors import InvalidProblem, ProblemFileError
 
 
 def spec_dict(seed=0, dim=2):
@@ -88,7 +89,5 @@ def test_start_in_obstacle_is_caught_when_building_the_problem():
     data = spec_dict()
     box = data["boxes"][0]
     data["start"] = [(box[0][0] + box[1][0]) / 2, (box[0][1] + box[1][1]) / 2]
-    from planners.errors import InvalidProblem
-
     with pytest.raises(InvalidProblem, match="start: expected a collision-free state"):
         problem_from_dict(data).to_problem()

@@ -9,6 +9,7 @@ from gymnasium.utils.env_checker import check_env
 
 import lsd_envs  # noqa: F401
 from lsd_envs.registration import ENVS
+from lsd_envs.worlds.problem_io import planning_problem_from_dict
 
 IDS = sorted(ENVS)
 
@@ -89,7 +90,5 @@ def test_conditioning_and_problem_dict(env_id):
     env.reset(seed=1)
     y = env.unwrapped.conditioning_vector()
     assert y.ndim == 1 and np.all(np.isfinite(y))
-    from lsd_envs.worlds.problem_io import planning_problem_from_dict
-
     problem = planning_problem_from_dict(env.unwrapped.problem_dict())
     assert np.array_equal(problem.start, env.unwrapped.problem.start)

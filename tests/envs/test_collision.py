@@ -1,4 +1,4 @@
-"""python-fcl and the vectorized numpy checker agree on random point queries."""
+"""lsd_envs.collision: python-fcl and the vectorized numpy checker agree on random point queries."""
 
 import numpy as np
 import pytest
