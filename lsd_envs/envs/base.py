@@ -5,6 +5,15 @@ A :class:`PlanningEnv` draws one planning problem per ``reset`` from
 :class:`~planners.core.problem.PlanningProblem`) is what planners solve, and the
 observation exposes its conditioning variables. ``step`` moves the robot for
 the RL baseline. Subclasses say how to draw a world and how the robot moves.
+
+Example:
+    >>> import gymnasium as gym
+    >>> import lsd_envs
+    >>> env = gym.make("lsd/Geometric2D-v0")
+    >>> obs, info = env.reset(seed=0)
+    >>> again, _ = env.reset(options={"problem": env.unwrapped.problem_dict()})
+    >>> bool((again["start"] == obs["start"]).all()), env.metadata["render_fps"] == 1 / env.unwrapped.dt
+    (True, True)
 """
 
 from __future__ import annotations
