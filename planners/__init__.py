@@ -9,6 +9,9 @@ Example:
     >>> problem = box_world_problem(([0, 0], [1, 1]), [], [0.1, 0.1], [0.9, 0.9], 0.05)
     >>> FMTStar(problem, seed=0).solve(n_samples=500).success
     True
+    >>> from planners import PLANNERS, planner_class
+    >>> planner_class("rrt") is PLANNERS["rrt"]
+    True
 """
 
 from __future__ import annotations
@@ -20,10 +23,22 @@ from planners.fmt import FMTStar
 from planners.prm import PRMStar
 from planners.result import PlanResult, Status
 
-_LAZY = {"RRTStar": "planners.rrt_star", "BITStar": "planners.bit_star", "check_planner": "planners.conformance"}
+_LAZY = {"RRTStar": "planners.rrt_star", "BITStar": "planners.bit_star", "check_planner": "planners.conformance",
+         "PLANNERS": "planners.registry", "planner_class": "planners.registry"}
 
-__all__ = ["BITStar", "FMTStar", "PRMStar", "PlanResult", "PlanningProblem", "RRTStar", "Status", "box_world_problem",
-           "check_planner"]
+__all__ = [
+    "PLANNERS",
+    "BITStar",
+    "FMTStar",
+    "PRMStar",
+    "PlanResult",
+    "PlanningProblem",
+    "RRTStar",
+    "Status",
+    "box_world_problem",
+    "check_planner",
+    "planner_class",
+]
 
 
 def __getattr__(name: str):

@@ -20,13 +20,13 @@ from typing import Any
 import numpy as np
 
 __all__ = [
-    "LsdError",
+    "DatasetError",
     "InvalidInput",
     "InvalidProblem",
-    "ProblemFileError",
-    "ModelFileError",
-    "DatasetError",
+    "LsdError",
     "MissingDependency",
+    "ModelFileError",
+    "ProblemFileError",
     "format_value",
 ]
 

@@ -18,7 +18,15 @@ import math
 
 import numpy as np
 
-from planners.base import Planner, check_budget, draw_samples, extract_path, finish_trace, planner_rng, require_geometric
+from planners.base import (
+    Planner,
+    check_budget,
+    draw_samples,
+    extract_path,
+    finish_trace,
+    planner_rng,
+    require_geometric,
+)
 from planners.core.problem import PlanningProblem
 from planners.core.validation import RngLike, positive, positive_int
 from planners.errors import InvalidInput

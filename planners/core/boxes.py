@@ -64,10 +64,8 @@ def segment_free_one(pa, pb, lo, hi):
                 t2 = (hi[j, c] - p0) / dlt
                 if t1 > t2:
                     t1, t2 = t2, t1
-                if t1 > enter:
-                    enter = t1
-                if t2 < leave:
-                    leave = t2
+                enter = max(enter, t1)
+                leave = min(leave, t2)
                 if enter > leave:
                     hit = False
                     break

@@ -76,7 +76,7 @@ class NeighborGraph:
     costs: np.ndarray
 
     @classmethod
-    def from_edges(cls, n: int, src: np.ndarray, dst: np.ndarray, costs: np.ndarray) -> "NeighborGraph":
+    def from_edges(cls, n: int, src: np.ndarray, dst: np.ndarray, costs: np.ndarray) -> NeighborGraph:
         """Build from edge lists (any order; edges of one source keep their given order)."""
         src = c_array(src, np.int64)
         dst = c_array(dst, np.int64)

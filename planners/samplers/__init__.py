@@ -3,6 +3,7 @@
 from planners.samplers.base import Sampler, rejection_fill
 from planners.samplers.hybrid import HybridSampler
 from planners.samplers.mixture import MixtureSampler
+from planners.samplers.registry import SAMPLERS
 from planners.samplers.uniform import UniformSampler
 
-__all__ = ["HybridSampler", "MixtureSampler", "Sampler", "UniformSampler", "rejection_fill"]
+__all__ = ["SAMPLERS", "HybridSampler", "MixtureSampler", "Sampler", "UniformSampler", "rejection_fill"]

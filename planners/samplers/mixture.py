@@ -61,7 +61,7 @@ class MixtureSampler(Sampler):
         self.last_from_primary: np.ndarray | None = None
 
     @classmethod
-    def with_uniform(cls, primary, problem, *, lam: float = 0.5, decay: float = 1.0, seed: int | None = 0) -> "MixtureSampler":
+    def with_uniform(cls, primary, problem, *, lam: float = 0.5, decay: float = 1.0, seed: int | None = 0) -> MixtureSampler:
         """The paper's λ-mixture: ``primary`` for the λ share, uniform over ``problem``'s free space for the rest.
 
         The one construction of it: the uniform part is seeded ``seed + 1`` and the

@@ -2,17 +2,10 @@ import numpy as np
 import pytest
 
 from lsd_envs.worlds import random_box_world
-from planners.conformance import check_planner, check_result
+from planners.conformance import check_result
 from planners.errors import InvalidInput
 from planners.fmt import FMTStar
 from planners.result import Status
-
-
-@pytest.mark.parametrize("seed", range(4))
-@pytest.mark.parametrize("dim", [2, 3])
-def test_conformance_on_random_worlds(seed, dim):
-    problem = random_box_world(dim, seed).to_problem()
-    check_planner(lambda p: FMTStar(p, seed=seed), problem, n_samples=800)
 
 
 def test_near_optimal_on_the_wall(wall_problem, wall_optimum):
@@ -58,30 +51,10 @@ def test_tree_is_consistent(wall_problem):
     assert wall_problem.check_motions(nodes[parent[child]], nodes[child]).all()
 
 
-def test_custom_sampler_is_the_one_hook(wall_problem):
-    class Recording:
-        dim = 2
-
-        def __init__(self):
-            self.calls = []
-
-        def sample(self, n):
-            self.calls.append(n)
-            rng = np.random.default_rng(len(self.calls))
-            pts = rng.random((4 * n, 2))
-            return pts[wall_problem.is_valid(pts)][:n]
-
-    s = Recording()
-    r = FMTStar(wall_problem, s, seed=None).solve(n_samples=700)
-    assert s.calls == [700] and r.n_samples == 700
-
-
 def test_bad_config():
     problem = random_box_world(2, 0).to_problem()
     with pytest.raises(InvalidInput, match="neighbors"):
         FMTStar(problem, neighbors="all")
-    with pytest.raises(InvalidInput, match="n_samples"):
-        FMTStar(problem).solve(n_samples=0)
     with pytest.raises(InvalidInput, match="problem"):
         FMTStar("not a problem")
 

@@ -4,10 +4,10 @@ import pickle
 
 import numpy as np
 import pytest
+from small_problems import double_integrator_problem, one_box, ten_boxes
 
 from planners.registry import PLANNERS
 from planners.samplers import HybridSampler, MixtureSampler, UniformSampler
-from small_problems import double_integrator_problem, one_box, ten_boxes
 
 PROBLEMS = {"box": one_box, "ten_boxes": ten_boxes, "double_integrator": double_integrator_problem}
 

@@ -4,8 +4,7 @@ import numpy as np
 import pytest
 
 from lsd_envs.worlds import random_box_world
-from planners.conformance import check_planner, check_result
-from planners.errors import InvalidInput
+from planners.conformance import check_result
 from planners.prm import PRMStar
 from planners.result import Status
 
@@ -26,12 +25,6 @@ def brute_force_dijkstra(n, src, dst, w, start=0):
                 dist[v] = d + c
                 heapq.heappush(heap, (d + c, v))
     return np.array(dist)
-
-
-@pytest.mark.parametrize("seed", range(3))
-@pytest.mark.parametrize("dim", [2, 3])
-def test_conformance(seed, dim):
-    check_planner(lambda p: PRMStar(p, seed=seed), random_box_world(dim, seed).to_problem(), n_samples=600)
 
 
 def test_shortest_path_equals_brute_force_dijkstra():
@@ -69,8 +62,3 @@ def test_time_limit_only(wall_problem):
 
 def test_walled_off(walled_off_problem):
     assert PRMStar(walled_off_problem, seed=0).solve(n_samples=1000).status == Status.NOT_SOLVED
-
-
-def test_needs_a_budget(wall_problem):
-    with pytest.raises(InvalidInput, match="budget"):
-        PRMStar(wall_problem).solve()

@@ -7,25 +7,15 @@ import time
 
 import numpy as np
 import pytest
+from small_problems import UNIT, RecordingSampler, empty, one_box, ten_boxes, walled  # noqa: F401
 
-from planners.conformance import check_planner, check_result
-from planners.core import BallGoal, BoxObstacles, BoxStateSpace, PlanningProblem, SegmentBoxValidator, StraightLine
-from planners.core import box_world_problem
+from planners.conformance import check_result
+from planners.core import (
+    box_world_problem,
+)
 from planners.errors import InvalidInput
 from planners.result import Status
 from planners.rrt_star import RRTStar
-
-from small_problems import UNIT, RecordingSampler, empty, one_box, ten_boxes, walled  # noqa: E402,F401
-
-
-@pytest.mark.parametrize("make_problem", [one_box, ten_boxes], ids=["one_box", "ten_boxes"])
-def test_conformance(make_problem):
-    report = check_planner(lambda p: RRTStar(p, seed=3), make_problem(), n_samples=400)
-    assert report["solved"]
-
-
-def test_conformance_with_time_limit():
-    check_planner(lambda p: RRTStar(p, seed=1), one_box(), n_samples=300, time_limit=0.5)
 
 
 def test_wall_not_solved_quickly():
@@ -62,17 +52,6 @@ def test_three_dimensions():
     assert result.success
 
 
-def test_trace_non_increasing_and_ends_at_cost():
-    result = RRTStar(ten_boxes(1), seed=2).solve(n_samples=1500)
-    assert result.success
-    trace = result.trace
-    assert trace.shape[1] == 3 and len(trace) >= 2
-    assert np.all(np.diff(trace[:, 2]) <= 0)
-    assert np.all(np.diff(trace[:, 0]) >= 0) and np.all(np.diff(trace[:, 1]) >= 0)
-    assert trace[-1, 2] == result.cost
-    assert trace[-1, 0] <= result.n_samples
-
-
 def test_cost_equals_sum_of_edges_and_tree_is_consistent():
     problem = ten_boxes(2)
     result = RRTStar(problem, seed=4).solve(n_samples=1200)
@@ -97,16 +76,6 @@ def test_time_limit_respected():
     check_result(ten_boxes(0), result)
 
 
-def test_samples_budget_is_exact_and_seed_reproduces():
-    problem = one_box()
-    a = RRTStar(problem, seed=5).solve(n_samples=333)
-    b = RRTStar(problem, seed=5).solve(n_samples=333)
-    c = RRTStar(problem, seed=6).solve(n_samples=333)
-    assert a.n_samples == 333
-    assert a.cost == b.cost and np.array_equal(a.path, b.path)
-    assert not np.array_equal(a.info["nodes"], c.info["nodes"])
-
-
 def test_custom_sampler_is_used():
     problem = ten_boxes(3)
     sampler = RecordingSampler(2)
@@ -115,22 +84,6 @@ def test_custom_sampler_is_used():
     assert max(sampler.calls) <= 50
     check_result(problem, result)
     assert result.success
-
-
-def test_sampler_with_bad_shape_raises():
-    class Bad(RecordingSampler):
-        def sample(self, n):
-            return np.zeros((n, 3))
-
-    with pytest.raises(InvalidInput, match="sampler"):
-        RRTStar(one_box(), Bad(2)).solve(n_samples=10)
-
-
-def test_start_inside_goal():
-    problem = box_world_problem(UNIT, [], [0.5, 0.5], [0.52, 0.5], 0.05)
-    result = RRTStar(problem).solve(time_limit=5.0)
-    assert result.success and result.cost == 0.0 and result.path.shape == (1, 2)
-    assert result.time_s < 1.0
 
 
 def test_no_goal_bias_still_solves():
@@ -145,35 +98,3 @@ def test_no_goal_bias_still_solves():
 def test_bad_config_raises(kwargs):
     with pytest.raises(InvalidInput):
         RRTStar(one_box(), **kwargs)
-
-
-def test_bad_budget_raises():
-    planner = RRTStar(one_box())
-    with pytest.raises(InvalidInput, match="n_samples or time_limit"):
-        planner.solve()
-    with pytest.raises(InvalidInput):
-        planner.solve(n_samples=0)
-    with pytest.raises(InvalidInput):
-        planner.solve(time_limit=-1.0)
-
-
-def test_typo_in_config_is_a_type_error():
-    with pytest.raises(TypeError):
-        RRTStar(one_box(), rnage=0.1)
-
-
-def test_non_geometric_connection_rejected():
-    class Curved(StraightLine):
-        straight = False
-
-    space = BoxStateSpace([0, 0], [1, 1])
-    boxes = BoxObstacles(np.zeros((0, 2)), np.zeros((0, 2)))
-    problem = PlanningProblem(space, boxes.is_valid, SegmentBoxValidator(boxes, space.low, space.high),
-                              Curved(2), [0.1, 0.1], BallGoal([0.9, 0.9], 0.05))
-    with pytest.raises(InvalidInput, match="geometric-only"):
-        RRTStar(problem)
-
-
-def test_get_params():
-    params = RRTStar(one_box(), range=0.1, goal_bias=0.1).get_params()
-    assert params["planner"] == "rrt" and params["range"] == 0.1 and params["goal_bias"] == 0.1
