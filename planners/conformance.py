@@ -64,12 +64,14 @@ def check_result(problem: PlanningProblem, result: PlanResult) -> None:
     assert isinstance(result.status, Status), f"status must be a Status, got {result.status!r}"
     if result.success:
         path = result.path
-        assert path is not None and path.ndim == 2 and path.shape[1] == problem.dim, f"bad path shape {None if path is None else path.shape}"
+        shape = None if path is None else path.shape
+        assert path is not None and path.ndim == 2 and path.shape[1] == problem.dim, f"bad path shape {shape}"
         assert np.allclose(path[0], problem.start), f"path starts at {path[0]}, not the start {problem.start}"
         assert problem.goal.contains_state(path[-1]), f"path ends at {path[-1]}, outside the goal region"
         assert independent_path_check(problem, path), "path fails the independent motion check"
         cost = problem.path_cost(path)
-        assert math.isclose(cost, result.cost, rel_tol=1e-6, abs_tol=1e-9), f"reported cost {result.cost} != path cost {cost}"
+        assert math.isclose(cost, result.cost, rel_tol=1e-6, abs_tol=1e-9), (
+            f"reported cost {result.cost} != path cost {cost}")
     else:
         assert not math.isfinite(result.cost), "an unsolved result must have infinite cost"
     trace = np.asarray(result.trace)

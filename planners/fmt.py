@@ -72,10 +72,14 @@ class FMTStar(Planner):
     name = "fmt"
     _param_names = ("eta", "radius", "neighbors", "k", "lazy", "seed", "goal_samples")
 
-    def __init__(self, problem: PlanningProblem, sampler: Sampler | None = None, *, seed: RngLike = 0, eta: float | None = None,
+    def __init__(self, problem: PlanningProblem, sampler: Sampler | None = None, *, seed: RngLike = 0,
+                 eta: float | None = None,
                  radius: float | None = None, neighbors: str = "radius", k: int | None = None, lazy="auto",
                  goal_samples: int = 1):
-        self.eta = getattr(getattr(problem, "connection", None), "default_eta", 0.5) if eta is None else positive(eta, "eta", allow_zero=True)
+        if eta is None:
+            self.eta = getattr(getattr(problem, "connection", None), "default_eta", 0.5)
+        else:
+            self.eta = positive(eta, "eta", allow_zero=True)
         self.radius = None if radius is None else positive(radius, "radius")
         if neighbors not in ("radius", "knn"):
             raise InvalidInput("neighbors", "'radius' or 'knn'", neighbors)
@@ -192,7 +196,8 @@ class FMTStar(Planner):
         elapsed = budget.elapsed()
         base = dict(n_samples=n_samples, n_used=n, time_s=elapsed, planner=self.name,
                     collision_checks=problem.motion.edges_checked - edges_before)
-        info = {"state_checks": problem.state_checks - states_before, "radius": used_radius, "n_edges": fwd.n_edges, "expansions": int(counters[2]), "time_split": split,
+        info = {"state_checks": problem.state_checks - states_before, "radius": used_radius, "n_edges": fwd.n_edges,
+                "expansions": int(counters[2]), "time_split": split,
                 "nodes": states, "parent": parent, "cost_to_come": cost}
         if code == K.DONE_GOAL:
             path = extract_path(parent, states, int(counters[0]))

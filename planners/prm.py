@@ -57,7 +57,8 @@ class PRMStar(Planner):
     _param_names = ("eta", "radius", "neighbors", "batch", "seed", "goal_samples")
 
     def __init__(self, problem: PlanningProblem, sampler: Sampler | None = None, *, seed: RngLike = 0, eta: float = 0.1,
-                 radius: float | None = None, neighbors: str = "radius", batch: int | None = None, goal_samples: int = 1):
+                 radius: float | None = None, neighbors: str = "radius", batch: int | None = None,
+                 goal_samples: int = 1):
         self.eta = positive(eta, "eta", allow_zero=True)
         self.radius = None if radius is None else positive(radius, "radius")
         if neighbors not in ("radius", "knn"):
@@ -116,14 +117,18 @@ class PRMStar(Planner):
                 best_cost, best_path = cost, path
             trace.append([samples.shape[0], budget.elapsed(), best_cost])
         elapsed = budget.elapsed()
-        base = dict(n_samples=int(samples.shape[0]), n_used=int(samples.shape[0] + 1 + goal_states.shape[0]), time_s=elapsed,
+        base = dict(n_samples=int(samples.shape[0]), n_used=int(samples.shape[0] + 1 + goal_states.shape[0]),
+                    time_s=elapsed,
                     planner=self.name, trace=np.asarray(trace).reshape(-1, 3),
                     collision_checks=problem.motion.edges_checked - edges_before)
-        info = {"state_checks": problem.state_checks - states_before, "graph": self.graph, "edge_free": self.edge_free, "nodes": self._states}
+        info = {"state_checks": problem.state_checks - states_before, "graph": self.graph, "edge_free": self.edge_free,
+                "nodes": self._states}
         if best_path is not None:
-            result = PlanResult(status=Status.SOLVED, path=best_path, cost=problem.path_cost(best_path), info=info, **base)
+            result = PlanResult(status=Status.SOLVED, path=best_path, cost=problem.path_cost(best_path), info=info,
+                                **base)
         else:
-            result = PlanResult(status=Status.BUDGET_EXHAUSTED if stopped_by_time else Status.NOT_SOLVED, info=info, **base)
+            status = Status.BUDGET_EXHAUSTED if stopped_by_time else Status.NOT_SOLVED
+            result = PlanResult(status=status, info=info, **base)
         self.last_result = result
         return result
 
@@ -143,7 +148,10 @@ class PRMStar(Planner):
         uniq, inverse = np.unique(keys, return_inverse=True)
         pos = np.searchsorted(checked["keys"], uniq)
         pos_c = np.minimum(pos, max(checked["keys"].size - 1, 0))
-        known = (checked["keys"].size > 0) & (checked["keys"][pos_c] == uniq) if checked["keys"].size else np.zeros(uniq.size, bool)
+        if checked["keys"].size:
+            known = checked["keys"][pos_c] == uniq
+        else:
+            known = np.zeros(uniq.size, bool)
         ok_u = np.zeros(uniq.size, dtype=bool)
         ok_u[known] = checked["ok"][pos_c[known]]
         todo = np.flatnonzero(~known)

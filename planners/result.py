@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 
 
-class Status(str, enum.Enum):
+class Status(str, enum.Enum):  # noqa: UP042 (a StrEnum would change str(status))
     """Outcome of a planning run ("no path" is a status, not an exception)."""
 
     SOLVED = "solved"

@@ -162,7 +162,8 @@ class ConservativeMotionValidator(DiscreteMotionValidator):
         k = connection.k
         self.vmax = space.high[k:]
         self.vmin = space.low[k:]
-        super().__init__(InflatedBoxValidity(boxes, space.low, space.high, margin, np.arange(k)), connection, resolution)
+        valid = InflatedBoxValidity(boxes, space.low, space.high, margin, np.arange(k))
+        super().__init__(valid, connection, resolution)
 
     def check_motions(self, a, b) -> np.ndarray:
         ok = super().check_motions(a, b)

@@ -70,7 +70,8 @@ class PlanningProblem:
             raise InvalidProblem("goal", f"a goal region in {space.dim} dimensions", f"{goal.dim} dimensions")
         for label, state in (("start", self.start), ("goal", goal.center)):
             if not space.contains_state(state):
-                raise InvalidProblem(label, f"a state inside the bounds {space.low.tolist()}..{space.high.tolist()}", state.tolist())
+                bounds = f"{space.low.tolist()}..{space.high.tolist()}"
+                raise InvalidProblem(label, f"a state inside the bounds {bounds}", state.tolist())
             if not bool(validity(state[None])[0]):
                 raise InvalidProblem(label, "a collision-free state", state.tolist())
         self.conditioning = {k: np.asarray(v) for k, v in (conditioning or {}).items()}
@@ -150,7 +151,10 @@ def box_world_problem(bounds, boxes, start, goal, goal_radius: float, name: str 
     """
     low, high = bounds
     space = BoxStateSpace(low, high)
-    box_arr = np.asarray(boxes, dtype=np.float64).reshape(-1, 2, space.dim) if len(boxes) else np.zeros((0, 2, space.dim))
+    if len(boxes):
+        box_arr = np.asarray(boxes, dtype=np.float64).reshape(-1, 2, space.dim)
+    else:
+        box_arr = np.zeros((0, 2, space.dim))
     obstacles = BoxObstacles(box_arr[:, 0], box_arr[:, 1])
     cond = {
         "start": np.asarray(start, dtype=np.float64),

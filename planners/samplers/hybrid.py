@@ -52,7 +52,8 @@ class HybridSampler(Sampler):
         super().__init__(rng)
         ratios = np.asarray(ratios, dtype=np.float64)
         if ratios.shape != (3,) or np.any(ratios < 0) or not np.isfinite(ratios).all() or ratios.sum() <= 0:
-            raise InvalidInput("ratios", "three non-negative shares (uniform, gaussian, bridge) with a positive sum", ratios)
+            raise InvalidInput("ratios", "three non-negative shares (uniform, gaussian, bridge) with a positive sum",
+                               ratios)
         self.problem = problem
         self.dim = problem.dim
         self.ratios = ratios / ratios.sum()

@@ -44,7 +44,8 @@ class MixtureSampler(Sampler):
                  shuffle: bool = True, rng: RngLike = None):
         super().__init__(rng)
         if getattr(primary, "dim", None) != getattr(auxiliary, "dim", None):
-            raise InvalidInput("auxiliary", f"a sampler of dimension {getattr(primary, 'dim', None)}", getattr(auxiliary, "dim", None))
+            raise InvalidInput("auxiliary", f"a sampler of dimension {getattr(primary, 'dim', None)}",
+                               getattr(auxiliary, "dim", None))
         lam = float(lam)
         if not 0.0 <= lam <= 1.0:
             raise InvalidInput("lam", "a fraction in [0, 1]", lam)
@@ -61,7 +62,8 @@ class MixtureSampler(Sampler):
         self.last_from_primary: np.ndarray | None = None
 
     @classmethod
-    def with_uniform(cls, primary, problem, *, lam: float = 0.5, decay: float = 1.0, seed: int | None = 0) -> MixtureSampler:
+    def with_uniform(cls, primary, problem, *, lam: float = 0.5, decay: float = 1.0,
+                     seed: int | None = 0) -> MixtureSampler:
         """The paper's λ-mixture: ``primary`` for the λ share, uniform over ``problem``'s free space for the rest.
 
         The one construction of it: the uniform part is seeded ``seed + 1`` and the
@@ -104,8 +106,8 @@ class MixtureSampler(Sampler):
     def sample(self, n: int) -> np.ndarray:
         n = int(n)
         k = int(math.floor(self.current_lam * n + 1e-12))
-        first = np.asarray(self.primary.sample(k), dtype=np.float64).reshape(-1, self.dim) if k else np.zeros((0, self.dim))
-        rest = np.asarray(self.auxiliary.sample(n - k), dtype=np.float64).reshape(-1, self.dim) if n - k else np.zeros((0, self.dim))
+        first = self._part(self.primary, k)
+        rest = self._part(self.auxiliary, n - k)
         if first.shape[0] != k or rest.shape[0] != n - k:
             raise InvalidInput("sampler output", f"{k} + {n - k} states", f"{first.shape[0]} + {rest.shape[0]}")
         out = np.concatenate([first, rest])
@@ -119,6 +121,12 @@ class MixtureSampler(Sampler):
         self.last_counts = (k, n - k)
         self.last_from_primary = flag
         return out
+
+    def _part(self, sampler, k: int) -> np.ndarray:
+        """``k`` states from one part, as a float array (k, d) (no call for k = 0)."""
+        if not k:
+            return np.zeros((0, self.dim))
+        return np.asarray(sampler.sample(k), dtype=np.float64).reshape(-1, self.dim)
 
     @property
     def coverage_samples(self) -> int | None:

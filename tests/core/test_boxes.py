@@ -62,7 +62,10 @@ def test_batch_equals_row_by_row():
 @given(st.integers(0, 2**31 - 1))
 def test_point_validity_matches_definition(seed):
     rng = np.random.default_rng(seed)
-    boxes = random_boxes(rng, m=int(rng.integers(0, 12)), d=int(rng.integers(2, 4))) if rng.random() < 0.9 else BoxObstacles(np.zeros((0, 2)), np.zeros((0, 2)))
+    if rng.random() < 0.9:
+        boxes = random_boxes(rng, m=int(rng.integers(0, 12)), d=int(rng.integers(2, 4)))
+    else:
+        boxes = BoxObstacles(np.zeros((0, 2)), np.zeros((0, 2)))
     d = boxes.lo.shape[1]
     pts = rng.random((50, d))
     expected = np.array([not any(np.all((p >= lo) & (p <= hi)) for lo, hi in zip(boxes.lo, boxes.hi)) for p in pts])

@@ -157,8 +157,8 @@ def roots_reference(x0, x1, w=None):
 
 
 @settings(max_examples=150, deadline=None)
-@given(st.lists(st.floats(-2.0, 2.0).filter(lambda v: v == 0.0 or abs(v) > 1e-6), min_size=8, max_size=8), st.sampled_from([1e-5, 1e-2, 1.0, 10.0]),
-       st.floats(0.05, 20.0))
+@given(st.lists(st.floats(-2.0, 2.0).filter(lambda v: v == 0.0 or abs(v) > 1e-6), min_size=8, max_size=8),
+       st.sampled_from([1e-5, 1e-2, 1.0, 10.0]), st.floats(0.05, 20.0))
 def test_property_exact_and_a_lower_bound_on_every_time(values, scale, t):
     x0, x1 = np.array(values[:4]) * scale, np.array(values[4:]) * scale
     di = DoubleIntegrator(2)
@@ -186,7 +186,7 @@ def test_agrees_with_pontryagin_bvp(weights):
             p, v, lp, lv = np.split(y, 4)
             return np.vstack([v, -lv / (2 * w[:, None]), np.zeros_like(lp), -lp])
 
-        def bc(y0, y1):
+        def bc(y0, y1, x0=x0, x1=x1):
             return np.concatenate([y0[:2 * k] - x0, y1[:2 * k] - x1])
 
         t = np.linspace(0, Ti, 50)
