@@ -57,3 +57,16 @@ def describe_envs() -> list[tuple[str, str]]:
     """``(id, description)`` for every registered lsd env."""
     return [(env_id, spec[3]) for env_id, spec in ENVS.items()]
 
+
+def make_env(env_id: str, **kwargs) -> gym.Env:
+    """``gymnasium.make`` for an lsd id, with a clear error for an unknown one.
+
+    Raises:
+        InvalidInput: ``env_id`` is not an lsd id (the message lists them).
+    """
+    from planners.errors import InvalidInput
+
+    if env_id not in ENVS:
+        raise InvalidInput("env_id", f"one of {sorted(ENVS)}", env_id)
+    register_envs()
+    return gym.make(env_id, **kwargs)

@@ -4,7 +4,7 @@ import csv
 
 import pytest
 
-from lsd_envs.cli import main
+from lsd.cli import main
 
 
 @pytest.mark.slow

@@ -1,6 +1,8 @@
-"""Learned sampling: the CVAE, the learned sampler and the Gymnasium wrappers (needs ``torch``).
+"""Learned sampling for any planner: the Gymnasium wrappers, samplers by name, and the learned (CVAE) sampler.
 
-Modules import torch only when used, so ``import wrappers`` is cheap.
+The CVAE, its training and its model files are fenced in :mod:`wrappers.learning`
+(they need ``torch``: the ``learn`` extra). Modules import torch only when used,
+so ``import wrappers`` is cheap and torch-free.
 """
 
 from __future__ import annotations
@@ -8,12 +10,17 @@ from __future__ import annotations
 import importlib
 
 _LAZY = {
-    "CVAE": "wrappers.cvae",
+    "CVAE": "wrappers.learning.cvae",
     "LearnedSampler": "wrappers.learned_sampler",
-    "load_model": "wrappers.model_io",
-    "save_model": "wrappers.model_io",
-    "TrainConfig": "wrappers.training",
-    "train_cvae": "wrappers.training",
+    "LearnedSampling": "wrappers.learned_sampling",
+    "PlanningStats": "wrappers.planning_stats",
+    "SamplerSpec": "wrappers.samplers",
+    "make_sampler": "wrappers.samplers",
+    "plan": "wrappers.run_planner",
+    "load_model": "wrappers.learning.model_io",
+    "save_model": "wrappers.learning.model_io",
+    "TrainConfig": "wrappers.learning.training",
+    "train_cvae": "wrappers.learning.training",
 }
 
 __all__ = sorted(_LAZY)

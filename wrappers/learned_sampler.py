@@ -9,7 +9,7 @@ per draw (``dependent=k``).
 Example:
     >>> import numpy as np
     >>> from planners.core import box_world_problem
-    >>> from wrappers.cvae import CVAE
+    >>> from wrappers.learning.cvae import CVAE
     >>> from wrappers.learned_sampler import LearnedSampler
     >>> problem = box_world_problem(([0, 0], [1, 1]), [([0.4, 0.4], [0.6, 0.6])], [0.1, 0.1], [0.9, 0.9], 0.05)
     >>> model = CVAE(x_dim=2, y_dim=4, latent_dim=2, hidden=(8,))
@@ -34,7 +34,7 @@ class LearnedSampler(Sampler):
     """Samples of a trained CVAE for one problem.
 
     Args:
-        model: a :class:`wrappers.cvae.CVAE` (anything with ``x_dim``, ``y_dim`` and
+        model: a :class:`wrappers.learning.cvae.CVAE` (anything with ``x_dim``, ``y_dim`` and
             ``sample_numpy(y, n, rng)``).
         conditioning: the problem's conditioning vector y, shape (y_dim,).
         problem: the planning problem (bounds and validity for rejection).

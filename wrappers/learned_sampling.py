@@ -5,14 +5,16 @@ RRT* and BIT* all see the learned distribution. Reach it through the wrapper
 stack with ``env.get_wrapper_attr("sampler")()``.
 
 Example:
-    >>> import gymnasium as gym, numpy as np, lsd_envs
-    >>> from wrappers.cvae import CVAE
+    >>> import gymnasium as gym, numpy as np, torch, lsd_envs
+    >>> from wrappers.learning.cvae import CVAE
+    >>> _ = torch.manual_seed(0)
     >>> from wrappers.learned_sampling import LearnedSampling
     >>> env = gym.make("lsd/Geometric2D-v0")
     >>> _ = env.reset(seed=0)
     >>> y_dim = env.unwrapped.conditioning_vector().size
     >>> model = CVAE(x_dim=2, y_dim=y_dim, latent_dim=2, hidden=(8,))
-    >>> model.fit_normalization(np.random.default_rng(0).random((20, 2)), np.zeros((20, y_dim)))
+    >>> y = np.repeat(env.unwrapped.conditioning_vector()[None], 20, axis=0)
+    >>> model.fit_normalization(np.random.default_rng(0).random((20, 2)), y)
     >>> env = LearnedSampling(env, model, lam=0.5)
     >>> _ = env.reset(seed=1)
     >>> sampler = env.get_wrapper_attr("sampler")(seed=0)
@@ -24,9 +26,9 @@ from __future__ import annotations
 
 import gymnasium as gym
 
-from planners.errors import InvalidInput, ModelFileError
-from planners.samplers import MixtureSampler, UniformSampler
-from wrappers.learned_sampler import LearnedSampler
+from planners.errors import InvalidInput
+from planners.samplers import MixtureSampler
+from wrappers.samplers import SamplerSpec, check_model_for_env, make_sampler
 
 
 class LearnedSampling(gym.Wrapper, gym.utils.RecordConstructorArgs):
@@ -35,7 +37,7 @@ class LearnedSampling(gym.Wrapper, gym.utils.RecordConstructorArgs):
     Args:
         env: an lsd planning env (anything whose ``unwrapped`` has ``problem`` and
             ``conditioning_vector()``).
-        model: a trained :class:`wrappers.cvae.CVAE`, or a model directory.
+        model: a trained :class:`wrappers.learning.cvae.CVAE`, or a model directory.
         lam: learned fraction λ in [0, 1] (0.5 by default, the paper's choice).
         decay: per-call decay of λ (1.0: constant).
         dependent: states per model row (dependent sample sets); default x_dim / d.
@@ -52,16 +54,17 @@ class LearnedSampling(gym.Wrapper, gym.utils.RecordConstructorArgs):
         base = env.unwrapped
         if not (hasattr(base, "conditioning_vector") and hasattr(base, "problem")):
             raise InvalidInput("env", "an lsd planning env (with problem and conditioning_vector)", type(base).__name__)
-        meta: dict = {}
+        self.source = "the model"
+        self.metadata: dict = {}
         if isinstance(model, str):
-            from wrappers.model_io import load_model
+            from wrappers.learning.model_io import load_model
 
-            model, meta = load_model(model)
-        env_id = env.spec.id if env.spec is not None else None
-        if meta.get("env_id") and env_id and meta["env_id"] != env_id:
-            raise ModelFileError(f"the model was trained for {meta['env_id']}, the env is {env_id}")
+            self.source = model
+            model, self.metadata = load_model(model)
         if not 0.0 <= float(lam) <= 1.0:
             raise InvalidInput("lam", "a fraction in [0, 1]", lam)
+        check_model_for_env(model, env, self.metadata, source=self.source)
+        self.sampler_spec = SamplerSpec("learned", "learned", float(lam), float(decay))
         self.model = model
         self.lam = float(lam)
         self.decay = float(decay)
@@ -71,12 +74,7 @@ class LearnedSampling(gym.Wrapper, gym.utils.RecordConstructorArgs):
     def reset(self, **kwargs):
         obs, info = self.env.reset(**kwargs)
         if not self._checked:
-            y = self.env.unwrapped.conditioning_vector()
-            if y.size != self.model.y_dim:
-                raise ModelFileError(f"the model takes conditions of {self.model.y_dim} values; this env gives {y.size}")
-            d = self.env.unwrapped.problem.dim
-            if self.model.x_dim % d:
-                raise ModelFileError(f"the model draws {self.model.x_dim}-D rows; this env's states are {d}-D")
+            check_model_for_env(self.model, self.env, self.metadata, source=self.source)
             self._checked = True
         return obs, info
 
@@ -85,8 +83,5 @@ class LearnedSampling(gym.Wrapper, gym.utils.RecordConstructorArgs):
         base = self.env.unwrapped
         if base.problem is None:
             raise InvalidInput("sampler", "reset() to be called first", "no problem drawn")
-        problem = base.problem
-        dependent = self.dependent or self.model.x_dim // problem.dim
-        learned = LearnedSampler(self.model, base.conditioning_vector(), problem, rng=seed, dependent=dependent)
-        uniform = UniformSampler(problem, rng=None if seed is None else seed + 1)
-        return MixtureSampler(learned, uniform, lam=self.lam, decay=self.decay, rng=seed)
+        return make_sampler(self.sampler_spec, base.problem, seed=seed, model=self.model,
+                            conditioning=base.conditioning_vector(), dependent=self.dependent)

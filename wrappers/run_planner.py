@@ -17,7 +17,10 @@ Example:
 
 from __future__ import annotations
 
+from planners.errors import InvalidInput
+from planners.registry import planner_class
 from planners.result import PlanResult
+from planners.samplers import UniformSampler
 
 
 def _wrapper_attr(env, name):
@@ -29,14 +32,9 @@ def _wrapper_attr(env, name):
 
 def plan(env, planner: str = "fmt", n_samples: int | None = 1000, time_limit: float | None = None, sampler=None,
          seed: int = 0, **planner_kwargs) -> PlanResult:
-    """Solve the env's current problem with ``planner`` (fmt, prm, rrt, bit); return the result."""
-    from lsd_envs.cli.plan import planner_class
-    from planners.samplers import UniformSampler
-
+    """Solve the env's current problem with ``planner`` (a name of :data:`planners.registry.PLANNERS`)."""
     problem = env.unwrapped.problem
     if problem is None:
-        from planners.errors import InvalidInput
-
         raise InvalidInput("env", "an env after reset()", "no problem drawn")
     label = type(sampler).__name__
     if sampler is None:

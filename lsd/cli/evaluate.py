@@ -1,0 +1,41 @@
+"""Evaluate samplers (uniform, hybrid, learned:λ) with one planner on the same seeded problems."""
+
+from __future__ import annotations
+
+import argparse
+
+from lsd.cli.common import int_list, names_list
+from lsd.evaluate import EvalConfig, run_evaluation
+from lsd.results import summary_markdown
+from planners.registry import PLANNERS
+
+#: EvalConfig parameter -> flag, where the names differ
+FLAGS = {"env_id": "--env", "budgets": "--samples"}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--env", required=True, help="environment id")
+    parser.add_argument("--model", default=None, help="model directory (for learned samplers)")
+    parser.add_argument("--samplers", default="uniform,hybrid,learned:0.5",
+                        help="comma-separated: uniform, hybrid, learned:λ[:decay] (default uniform,hybrid,learned:0.5)")
+    parser.add_argument("--planner", default="fmt", choices=sorted(PLANNERS), help="planner (default fmt)")
+    parser.add_argument("--samples", default="50,100,200,500,1000,2000", help="comma-separated sample budgets")
+    parser.add_argument("--problems", type=int, default=100, help="number of problems (default 100)")
+    parser.add_argument("--first-seed", type=int, default=0, help="seed of the first problem (default 0)")
+    parser.add_argument("--problem-file", default=None, help="JSONL file of problems (instead of seeds)")
+    parser.add_argument("--time-limit", type=float, default=None, help="per-run time limit (s)")
+    parser.add_argument("--workers", type=int, default=1, help="parallel worker processes (default 1)")
+    parser.add_argument("--out", required=True, help="output directory (results.csv, summary.md, convergence.png)")
+    parser.add_argument("--overwrite", action="store_true", help="discard finished work in --out and start again")
+    parser.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def run(args) -> int:
+    config = EvalConfig(env_id=args.env, samplers=names_list(args.samplers, "--samplers"),
+                        budgets=int_list(args.samples, "--samples"), problems=args.problems, planner=args.planner,
+                        first_seed=args.first_seed, problem_file=args.problem_file, model=args.model,
+                        workers=args.workers, out=args.out, time_limit=args.time_limit)
+    rows = run_evaluation(config, progress=not args.quiet, overwrite=args.overwrite)
+    print(summary_markdown(rows, config))
+    print(f"wrote {args.out}/results.csv, {args.out}/summary.md, {args.out}/convergence.png")
+    return 0

@@ -1,0 +1,32 @@
+"""Write the problem that ``reset(seed=S)`` of an environment draws, as JSON."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+from lsd.cli.common import seed_arg
+from lsd_envs.registration import make_env
+from lsd_envs.worlds.problem_io import write_json_atomic
+
+FLAGS = {"env_id": "--env"}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--env", required=True, help="environment id, e.g. lsd/Geometric2D-v0")
+    parser.add_argument("--seed", required=True, type=int, help="reset seed S (>= 0)")
+    parser.add_argument("-o", "--out", required=True, help="output JSON file ('-' for standard output)")
+
+
+def run(args) -> int:
+    seed = seed_arg(str(args.seed))
+    env = make_env(args.env)
+    env.reset(seed=seed)
+    data = env.unwrapped.problem_dict()
+    if args.out == "-":
+        json.dump(data, sys.stdout)
+        sys.stdout.write("\n")
+    else:
+        write_json_atomic(args.out, data)
+    return 0

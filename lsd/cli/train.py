@@ -1,0 +1,64 @@
+"""Train a CVAE sampler on a demonstration dataset (made by ``lsd generate``).
+
+    lsd train --env lsd/Geometric2D-v0 --data data/geo2d --out models/geo2d --steps 20000
+
+writes ``model.safetensors`` + ``config.json`` to ``--out`` (load with
+``wrappers.learning.model_io.load_model``), ``training.json`` (history, held-out ELBO,
+timings) and checkpoints under ``--out/checkpoints`` so an interrupted run
+resumes where it stopped (see :mod:`lsd.train`). Rows are held out by problem (the last
+``--val-fraction`` of the dataset, which is ordered by problem).
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from lsd.cli.common import float_list, int_list
+
+#: train_model / TrainConfig parameter -> flag, where the names differ
+FLAGS = {"env_id": "--env", "num_threads": "--threads", "tensorboard_dir": "--tensorboard"}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    parser.add_argument("--env", required=True, help="environment id the dataset was made for")
+    parser.add_argument("--data", required=True, metavar="DIR", help="dataset folder (lsd generate --out)")
+    parser.add_argument("--out", required=True, metavar="MODEL_DIR", help="model folder")
+    parser.add_argument("--steps", type=int, default=20_000, help="Adam steps (default 20000; the paper ran 500k)")
+    parser.add_argument("--beta", type=float, default=1e-3, help="KL weight β (default 1e-3; reference 4e-4)")
+    parser.add_argument("--batch-size", type=int, default=256)
+    parser.add_argument("--lr", type=float, default=1e-3,
+                        help="Adam learning rate (default 1e-3: the held-out loss settles within the default "
+                             "20k steps; the reference ran 1e-4 for 500k)")
+    parser.add_argument("--latent-dim", type=int, default=3)
+    parser.add_argument("--hidden", default="512,512", help="hidden widths (default 512,512)")
+    parser.add_argument("--dropout", type=float, default=0.0)
+    parser.add_argument("--recon-weights", default="auto",
+                        help="per-dimension weights, or 'auto' (velocities 0.5 for dynamical systems, as the reference)")
+    parser.add_argument("--grid-cnn", action="store_true", help="encode the occupancy grid with a small CNN")
+    parser.add_argument("--dependent", type=int, default=1, metavar="K",
+                        help="dependent sample sets: K consecutive states per row (default 1)")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--val-fraction", type=float, default=0.2)
+    parser.add_argument("--checkpoint-every", type=int, default=2000)
+    parser.add_argument("--log-every", type=int, default=500)
+    parser.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's)")
+    parser.add_argument("--tensorboard", metavar="DIR", default=None, help="write TensorBoard logs here")
+    parser.add_argument("--no-progress", action="store_true")
+
+
+def run(args) -> int:
+    from lsd.train import train_model  # needs torch (the learn extra)
+
+    recon = "auto" if args.recon_weights == "auto" else float_list(args.recon_weights, "--recon-weights")
+    result = train_model(args.env, args.data, args.out, dependent=args.dependent, recon_weights=recon,
+                         grid_cnn=args.grid_cnn, progress=not args.no_progress, steps=args.steps,
+                         batch_size=args.batch_size, lr=args.lr, beta=args.beta, latent_dim=args.latent_dim,
+                         hidden=int_list(args.hidden, "--hidden"), dropout=args.dropout, seed=args.seed,
+                         val_fraction=args.val_fraction, checkpoint_every=args.checkpoint_every,
+                         log_every=args.log_every, tensorboard_dir=args.tensorboard, num_threads=args.threads)
+    final = result.final
+    val = (f"held-out loss {final['val_loss']:.4f}, negative ELBO {final['val_nelbo']:.3f} nats" if final
+           else "no held-out split")
+    print(f"trained {result.steps_run} steps in {result.wall_time:.1f} s ({result.steps_per_second:.0f} steps/s); {val}")
+    print(f"wrote {args.out}/model.safetensors and {args.out}/config.json")
+    return 0

@@ -1,0 +1,241 @@
+"""Demonstrations: one seeded problem solved near-optimally, states spread along its solution.
+
+A learned sampler (the CVAE of Ichter et al. 2018) is trained on states that lie
+on near-optimal solutions, each paired with its problem's conditioning vector.
+:func:`solve_demonstration` computes one problem's rows (the unit of parallel
+work of :mod:`lsd.generate`, ``lsd generate``); :mod:`lsd.dataset_format` stores them.
+
+**Recipe.** Problem ``i`` is the one ``env.reset(seed=first_seed + i)`` draws.
+It is solved with FMT* (``n_samples`` = N = 4000 by default) ``runs`` = R = 3
+times with different sampler seeds, run ``r`` seeded by
+``SeedSequence([seed, r])`` (:func:`lsd.seeding.demonstration_run_seed`), and the cheapest solution is kept (ties: the
+lowest ``r``). Nothing else feeds a problem's computation, so the same seeds give
+the same dataset, byte for byte, whatever the backend or worker count.
+Unsolved problems (no run found a path) add no rows; they are counted in the
+manifest and listed by seed.
+
+*How near-optimal* (measured on this project's 2-core development machine).
+lsd/Geometric2D-v0, seeds 0–99, all solved, cost ratios to two references
+(timings: one core, approximate):
+
+=====================  ==========================  ===================================  =========
+recipe                 / best of 3 at 4N = 16000   / exact optimum: mean, median, p90   s/problem
+=====================  ==========================  ===================================  =========
+N = 4000, R = 3        1.009 (median 1.007)        1.025, 1.015, 1.031                  0.13
+N = 4000, R = 1        —                           1.041                                0.04
+N = 2000, R = 3        1.026                       1.042, 1.022, 1.056                  0.05
+N = 8000, R = 3        1.003                       1.019, 1.011, 1.019                  0.3
+N = 16000, R = 3       1                           1.016, 1.007, 1.014                  0.8
+=====================  ==========================  ===================================  =========
+
+The exact optimum is a visibility graph over the cube corners (shortest path to
+the goal centre minus the goal radius). The mean's tail (7 of 100 problems
+above 5 %, worst 1.36) is problems whose optimum squeezes through a gap
+narrower than about 0.01 between cubes (one is 1e-4 wide), which no sampler
+at these N finds; FMT* at 16000 has the same tail. lsd/NarrowPassage-v0 (6-D
+double integrator) is harder: on 8 problems best-of-3 at N = 1000 is 7.8 %
+(median 1.5 %, worst 30 %) above best-of-3 at N = 4000, and N = 4000 costs
+about 14 s per problem (three runs) against 1 s at N = 1000. Uniform sampling
+is a poor teacher there: one run at N = 2000 is ~50% above the best cost known
+for the problem, while the bootstrapped recipe below (two runs at N = 500 with
+a previous model's λ-mixture, two rounds) is 1.5% above it at a third of the
+time (benchmarks/RESULTS.md, section 3). Many of its problems (start and goal
+in the same room) are solved by the direct start-to-goal trajectory, which
+every run finds.
+
+**Bootstrapped demonstrations.** ``sampler="learned:0.5"`` with ``model=DIR``
+(``lsd generate --sampler learned:0.5 --model DIR``) plans every run with an
+earlier model's λ-mixture instead of uniform samples, run ``r``'s learned and
+uniform parts seeded from ``demonstration_run_seed(seed, r)`` as ``lsd evaluate`` seeds its runs. The
+uniform share keeps FMT*'s guarantees, and where uniform sampling at a
+affordable N leaves solutions far from optimal (the double integrator's) the
+mixture's are much cheaper at equal N, so a model trained on them is sharper:
+one round of expert iteration. The manifest records the sampler and the
+model's sha256 among the settings (a uniform dataset's settings, and digest,
+are what they were before this option existed). Use training seeds only:
+never the problems a model is evaluated on.
+
+**States.** ``K = states_per_problem`` (default 50) states per solved problem,
+spread evenly along the solution, both ends included (phases
+``linspace(0, 1, K)``; K = 1 takes the midpoint):
+
+* straight-line problems (``connection.straight``): evenly in arc length along
+  the waypoint polyline;
+* dynamical systems whose model has ``optimal_times`` and ``trajectory`` (the
+  double integrator, an asymmetric connection): evenly in *time* along the
+  optimal trajectories of the path's edges, positions and velocities from the
+  closed-form trajectory;
+* any other model: evenly in arc length along the model's discretized path.
+
+Each row is paired with ``env.unwrapped.conditioning_vector()``.
+
+Example:
+    >>> from lsd.demonstrations import solve_demonstration
+    >>> rec = solve_demonstration("lsd/Geometric2D-v0", {}, seed=0, n_samples=300, runs=2, states_per_problem=5)
+    >>> rec["solved"], rec["x"].shape, rec["run_costs"].shape
+    (True, (5, 2), (2,))
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import threading
+import time
+
+import numpy as np
+
+from lsd.seeding import demonstration_run_seed
+from lsd_envs.registration import make_env
+from planners.core.validation import positive_int
+from planners.errors import InvalidInput
+from planners.registry import planner_class
+from wrappers.samplers import make_sampler
+
+__all__ = ["DEFAULT_RUNS", "DEFAULT_SAMPLES", "DEFAULT_STATES", "demonstration_states", "solve_demonstration"]
+
+DEFAULT_SAMPLES = 4000
+DEFAULT_RUNS = 3
+DEFAULT_STATES = 50
+
+# ---------------------------------------------------------------------------------------------
+# States along a solution
+# ---------------------------------------------------------------------------------------------
+
+def _phases(k: int) -> np.ndarray:
+    return np.linspace(0.0, 1.0, k) if k > 1 else np.array([0.5])
+
+
+def _locate(cum: np.ndarray, s: np.ndarray) -> np.ndarray:
+    """Index of the segment of the cumulative table ``cum`` (m+1,) holding each ``s``."""
+    m = cum.size - 1
+    return np.clip(np.searchsorted(cum, s, side="right") - 1, 0, m - 1)
+
+
+def _along_polyline(points: np.ndarray, phase: np.ndarray) -> np.ndarray:
+    """Points at arc-length fractions ``phase`` (K,) along the polyline ``points`` (P, d)."""
+    seg = np.linalg.norm(np.diff(points, axis=0), axis=1)
+    cum = np.concatenate([[0.0], np.cumsum(seg)])
+    s = phase * cum[-1]
+    i = _locate(cum, s)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        local = np.where(seg[i] > 0, (s - cum[i]) / seg[i], 0.0)
+    local = np.clip(local, 0.0, 1.0)
+    out = points[i] + local[:, None] * (points[i + 1] - points[i])
+    out[phase >= 1.0] = points[-1]
+    out[phase <= 0.0] = points[0]
+    return out
+
+
+def demonstration_states(problem, path, k: int) -> tuple[np.ndarray, np.ndarray, str]:
+    """``k`` states spread evenly along the solution ``path`` of ``problem`` (see the module docstring).
+
+    Args:
+        problem: the :class:`~planners.core.problem.PlanningProblem` the path solves.
+        path: waypoints, shape (m, d), m >= 1.
+        k: number of states (>= 1).
+
+    Returns:
+        states (k, d) float64, phases (k,) in [0, 1], and the spacing used
+        (``"arc_length"`` or ``"time"``).
+
+    Example:
+        >>> import numpy as np
+        >>> from planners.core import box_world_problem
+        >>> p = box_world_problem(([0, 0], [1, 1]), [], [0.1, 0.1], [0.9, 0.1], 0.05)
+        >>> x, phase, how = demonstration_states(p, np.array([[0.1, 0.1], [0.5, 0.1], [0.9, 0.1]]), 5)
+        >>> np.round(x[:, 0], 3).tolist(), how
+        ([0.1, 0.3, 0.5, 0.7, 0.9], 'arc_length')
+    """
+    k = positive_int(k, "k")
+    path = np.asarray(path, dtype=np.float64)
+    if path.ndim != 2 or path.shape[0] < 1 or path.shape[1] != problem.dim:
+        raise InvalidInput("path", f"waypoints of shape (m, {problem.dim}), m >= 1", f"shape {path.shape}")
+    phase = _phases(k)
+    conn = problem.connection
+    if path.shape[0] == 1:
+        return np.repeat(path, k, axis=0), phase, "arc_length"
+    if getattr(conn, "straight", False):
+        return _along_polyline(path, phase), phase, "arc_length"
+    if hasattr(conn, "optimal_times") and hasattr(conn, "trajectory"):
+        a, b = path[:-1], path[1:]
+        T = np.asarray(conn.optimal_times(a, b), dtype=np.float64)
+        cum = np.concatenate([[0.0], np.cumsum(T)])
+        t = phase * cum[-1]
+        i = _locate(cum, t)
+        local = np.clip(t - cum[i], 0.0, T[i])
+        pos, vel, _ = conn.trajectory(a[i], b[i], local[:, None], T=T[i])
+        out = np.hstack([pos[:, 0], vel[:, 0]])
+        out[phase >= 1.0] = path[-1]
+        out[phase <= 0.0] = path[0]
+        return out, phase, "time"
+    dense = conn.path_states(path, resolution=1e-3)
+    return _along_polyline(dense, phase), phase, "arc_length"
+
+
+_LOCAL = threading.local()  # one env per thread (Dask runs tasks in threads)
+
+
+def _env(env_id: str, env_kwargs: dict):
+    key = (env_id, json.dumps(env_kwargs, sort_keys=True))
+    cache = getattr(_LOCAL, "envs", None)
+    if cache is None:
+        cache = _LOCAL.envs = {}
+    if key not in cache:
+        cache[key] = make_env(env_id, **env_kwargs)
+    return cache[key]
+
+
+def _run_sampler(spec: str, model_dir: str | None, env, seed: int):
+    """The sampler of one demonstration run: None (the planner's own uniform default) or the spec's sampler."""
+    if spec == "uniform":
+        return None
+    base = env.unwrapped
+    return make_sampler(spec, base.problem, seed=seed, model=model_dir,
+                        conditioning=base.conditioning_vector() if model_dir is not None else None)
+
+
+def solve_demonstration(env_id: str, env_kwargs: dict, seed: int, planner: str = "fmt",
+                        n_samples: int = DEFAULT_SAMPLES, runs: int = DEFAULT_RUNS,
+                        states_per_problem: int = DEFAULT_STATES, sampler: str = "uniform",
+                        model: str | None = None) -> dict:
+    """Solve the problem of ``seed`` (best of ``runs``) and spread states along the solution.
+
+    ``sampler`` is a sampler spec of ``lsd evaluate`` (``uniform``, ``hybrid``,
+    ``learned:λ``; a learned one needs the ``model`` folder): bootstrapped
+    demonstrations, planned with an earlier model's λ-mixture.
+
+    Returns a dict: ``seed``, ``solved``, ``cost``, ``run_costs`` (runs,),
+    ``x`` (K, d) float32 (0 rows when unsolved), ``phase`` (K,), ``y`` (y_dim,)
+    float32, ``path`` (m, d) or None, ``problem_json``, ``spacing``, ``time_s``.
+    """
+    t0 = time.perf_counter()
+    env = _env(env_id, env_kwargs)
+    env.reset(seed=int(seed))
+    unwrapped = env.unwrapped
+    problem = unwrapped.problem
+    cls = planner_class(planner)
+    run_costs = np.full(runs, np.inf)
+    best = None
+    for r in range(runs):
+        rs = demonstration_run_seed(seed, r)
+        result = cls(problem, _run_sampler(sampler, model, env, rs), seed=rs).solve(n_samples=n_samples)
+        if result.success:
+            run_costs[r] = result.cost
+            if best is None or result.cost < best.cost:
+                best = result
+    d = problem.dim
+    out = {"seed": int(seed), "solved": best is not None, "run_costs": run_costs,
+           "y": np.asarray(unwrapped.conditioning_vector(), dtype=np.float32),
+           "problem_json": json.dumps(unwrapped.problem_dict(), separators=(",", ":")),
+           "cost": math.inf, "path": None, "x": np.zeros((0, d), np.float32), "phase": np.zeros(0, np.float32),
+           "spacing": None, "n_invalid": 0}
+    if best is not None:
+        states, phase, spacing = demonstration_states(problem, best.path, states_per_problem)
+        x = states.astype(np.float32)
+        out.update(cost=float(best.cost), path=np.asarray(best.path, dtype=np.float64), x=x,
+                   phase=phase.astype(np.float32), spacing=spacing,
+                   n_invalid=int((~problem.is_valid(x.astype(np.float64))).sum()))
+    out["time_s"] = time.perf_counter() - t0
+    return out
+

@@ -1,0 +1,238 @@
+"""``lsd evaluate``: learned vs uniform vs hybrid sampling on the same seeded problems, on the one job runner.
+
+Every sampler runs on every problem at every sample budget with the same
+planner; each run is one row of a tidy table (:mod:`lsd.results`). Sample
+generation (the CVAE's decoding included) happens inside the planner's ``solve``
+and so is part of ``time_s``, as in the paper; model loading, training and
+kernel compilation are not.
+
+Work is split by problem: each finished problem's rows are written atomically
+to ``OUT/parts/<index>.csv``, so an interrupted evaluation (Ctrl-C, SIGTERM)
+resumes without redoing or losing finished problems; ``results.csv`` is
+assembled at the end with ``normalized_cost``. Sampler specs are those of
+:mod:`wrappers.samplers` (``uniform``, ``hybrid``, ``learned:λ[:decay]``).
+
+Example:
+    >>> import tempfile
+    >>> from lsd.evaluate import EvalConfig, run_evaluation
+    >>> with tempfile.TemporaryDirectory() as out:
+    ...     rows = run_evaluation(EvalConfig(env_id="lsd/Geometric2D-v0", samplers=["uniform", "hybrid"],
+    ...                                      budgets=[100, 300], problems=2, out=out), progress=False)
+    >>> len(rows), rows[0]["sampler"], rows[0]["n_samples"], rows[-1]["sampler"]
+    (8, 'uniform', 100, 'hybrid')
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from contextlib import closing
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from lsd.directory_lock import DirectoryLock
+from lsd.jobs import JobInterrupted, JobRunner
+from lsd.plots import plot_convergence
+from lsd.results import add_normalized_cost, read_results, summary_markdown, write_results
+from lsd.seeding import evaluation_run_seed
+from lsd_envs.registration import ENVS, make_env
+from lsd_envs.worlds.problem_io import write_json_atomic
+from planners.core.validation import positive_int
+from planners.errors import InvalidInput, ProblemFileError
+from planners.registry import PLANNERS, planner_class
+from wrappers.samplers import SamplerSpec, cached_model, check_model_dir, make_sampler, set_decoder_threads
+
+__all__ = ["EvalConfig", "evaluate_problem", "read_problem_file", "run_evaluation"]
+
+
+@dataclass
+class EvalConfig:
+    """What to evaluate, validated on construction.
+
+    Attributes:
+        env_id: registered environment id.
+        samplers: sampler specs (see :mod:`wrappers.samplers`).
+        budgets: sample budgets N.
+        problems: number of problems (seeds first_seed, first_seed + 1, ...).
+        planner: a name of :data:`planners.registry.PLANNERS`.
+        first_seed: seed of the first problem.
+        problem_file: JSONL file of problems in the env's JSON schema (instead of seeds).
+        model: model directory (needed by learned samplers).
+        workers: parallel worker processes.
+        out: output directory.
+        time_limit: optional per-run time limit in seconds.
+        env_kwargs: keyword arguments of ``gym.make``.
+        torch_threads: torch threads per process for the decoder (default 1: small
+            batches decode ~50x faster on one thread than on two busy ones; parallelism
+            comes from ``workers``).
+    """
+
+    env_id: str
+    samplers: list[str]
+    budgets: list[int]
+    problems: int = 100
+    planner: str = "fmt"
+    first_seed: int = 0
+    problem_file: str | None = None
+    model: str | None = None
+    workers: int = 1
+    out: str = "eval"
+    time_limit: float | None = None
+    env_kwargs: dict = field(default_factory=dict)
+    torch_threads: int = 1
+
+    def __post_init__(self) -> None:
+        if self.env_id not in ENVS:
+            raise InvalidInput("env_id", f"one of {sorted(ENVS)}", self.env_id)
+        self.samplers = list(self.samplers)
+        specs = self.sampler_specs()
+        if not specs:
+            raise InvalidInput("samplers", "at least one sampler", self.samplers)
+        if len({s.text for s in specs}) != len(specs):
+            raise InvalidInput("samplers", "distinct samplers", self.samplers)
+        if any(s.learned for s in specs) and not self.model:
+            raise InvalidInput("model", "a model directory (a learned sampler is requested)", None)
+        self.budgets = list(self.budgets)
+        if not self.budgets or any(isinstance(b, bool) or not isinstance(b, (int, np.integer)) or b < 1
+                                   for b in self.budgets):
+            raise InvalidInput("budgets", "positive integers", self.budgets)
+        if self.planner not in PLANNERS:
+            raise InvalidInput("planner", f"one of {sorted(PLANNERS)}", self.planner)
+        positive_int(self.problems, "problems")
+        positive_int(self.first_seed, "first_seed", minimum=0)
+        positive_int(self.workers, "workers")
+        positive_int(self.torch_threads, "torch_threads")
+        if self.time_limit is not None and not (isinstance(self.time_limit, (int, float))
+                                                and math.isfinite(self.time_limit) and self.time_limit > 0):
+            raise InvalidInput("time_limit", "a positive number of seconds", self.time_limit)
+        if not isinstance(self.env_kwargs, dict):
+            raise InvalidInput("env_kwargs", "a dict of keyword arguments", self.env_kwargs)
+
+    def sampler_specs(self) -> list[SamplerSpec]:
+        """The parsed :attr:`samplers`."""
+        return [SamplerSpec.parse(s, field="samplers") for s in self.samplers]
+
+    def validate(self) -> list[SamplerSpec]:
+        """The parsed sampler specs (the config was validated on construction)."""
+        return self.sampler_specs()
+
+    def record(self) -> dict:
+        """What defines the evaluation's results (``eval_config.json``): everything but where and how fast."""
+        return {k: v for k, v in asdict(self).items() if k not in ("workers", "out", "torch_threads")}
+
+
+def read_problem_file(path) -> list[dict]:
+    """Problems of a JSONL file (one JSON object per line)."""
+    out = []
+    try:
+        lines = Path(path).read_text().splitlines()
+    except OSError as err:
+        raise ProblemFileError("file", "a readable JSONL file", f"{type(err).__name__}: {err.strerror}", str(path)) from None
+    for i, line in enumerate(lines, 1):
+        if not line.strip():
+            continue
+        try:
+            out.append(json.loads(line))
+        except json.JSONDecodeError as err:
+            raise ProblemFileError(f"line {i}", "a JSON object", err.msg, str(path)) from None
+    if not out:
+        raise ProblemFileError("file", "at least one problem", "an empty file", str(path))
+    return out
+
+
+def evaluate_problem(task: dict) -> list[dict]:
+    """All samplers x budgets on one problem; returns its rows (normalized_cost left empty)."""
+    env = make_env(task["env_id"], **task.get("env_kwargs", {}))
+    if task.get("problem_json") is not None:
+        env.reset(seed=task["index"], options={"problem": task["problem_json"]})
+    else:
+        env.reset(seed=task["seed"])
+    base = env.unwrapped
+    problem = base.problem
+    model = cached_model(task["model"])[0] if task.get("model") else None
+    cls = planner_class(task["planner"])
+    rows = []
+    for text in task["samplers"]:
+        spec = SamplerSpec.parse(text, field="samplers")
+        for j, n in enumerate(task["budgets"]):
+            seed = evaluation_run_seed(task["seed"], j)
+            sampler = make_sampler(spec, problem, seed=seed, model=model,
+                                   conditioning=base.conditioning_vector() if spec.learned else None)
+            result = cls(problem, sampler, seed=seed).solve(n_samples=n, time_limit=task.get("time_limit"))
+            learned = getattr(sampler, "primary", None)
+            rows.append({
+                "problem": task["index"], "sampler": text, "n_samples": int(n), "success": bool(result.success),
+                "cost": float(result.cost) if result.success else math.nan, "time_s": float(result.time_s),
+                "collision_checks": int(result.collision_checks), "normalized_cost": math.nan,
+                "planner": task["planner"], "seed": int(task["seed"]), "status": result.status.value,
+                "n_used": int(result.n_used),
+                "rejection_rate": float(learned.rejection_rate) if hasattr(learned, "rejection_rate") else math.nan,
+            })
+    env.close()
+    return rows
+
+
+def _part(parts: Path, index: int) -> Path:
+    return parts / f"{index:06d}.csv"
+
+
+def run_evaluation(config: EvalConfig, progress: bool = True, overwrite: bool = False) -> list[dict]:
+    """Run (or resume) an evaluation; writes ``results.csv``, ``summary.md`` and plots to ``config.out``.
+
+    Raises:
+        InvalidInput: ``out`` holds another evaluation (without ``overwrite``).
+        ModelFileError: the model is missing, corrupt or for another env.
+        JobInterrupted: SIGINT or SIGTERM; the message says what was kept.
+    """
+    specs = config.sampler_specs()
+    out = Path(config.out)
+    if out.exists() and not out.is_dir():
+        raise InvalidInput("out", "a folder", str(out))
+    parts = out / "parts"
+    parts.mkdir(parents=True, exist_ok=True)
+    with DirectoryLock(out, "lsd evaluate"):
+        return _evaluate(config, specs, out, parts, progress, overwrite)
+
+
+def _evaluate(config: EvalConfig, specs, out: Path, parts: Path, progress: bool, overwrite: bool) -> list[dict]:
+    record = config.record()
+    cfg_path = out / "eval_config.json"
+    if cfg_path.exists() and not overwrite:
+        previous = json.loads(cfg_path.read_text())
+        if previous != json.loads(json.dumps(record)):
+            raise InvalidInput("out", f"a fresh directory or one holding the same evaluation (see {cfg_path}; "
+                               "pass --overwrite to start again)", str(out))
+    elif overwrite:
+        for p in parts.glob("*.csv"):
+            p.unlink()
+    if config.model:
+        check_model_dir(config.model, config.env_id, config.env_kwargs, config.first_seed)
+    problems = read_problem_file(config.problem_file) if config.problem_file else None
+    write_json_atomic(cfg_path, record)
+    count = len(problems) if problems is not None else config.problems
+    tasks = [{"index": i, "seed": config.first_seed + i, "env_id": config.env_id, "samplers": [s.text for s in specs],
+              "budgets": [int(b) for b in config.budgets], "planner": config.planner, "model": config.model,
+              "time_limit": config.time_limit, "env_kwargs": config.env_kwargs,
+              "problem_json": problems[i] if problems is not None else None}
+             for i in range(count) if not _part(parts, i).exists()]
+    runner = JobRunner(workers=config.workers, progress=progress, desc=f"evaluate {config.env_id}",
+                       start_method="spawn", initializer=set_decoder_threads, initargs=(config.torch_threads,))
+    try:
+        with closing(runner.map(evaluate_problem, tasks, total=count, initial=count - len(tasks))) as results:
+            for task, rows in zip(tasks, results):
+                write_results(_part(parts, task["index"]), rows)
+    except JobInterrupted as stop:
+        kept = sum(_part(parts, i).exists() for i in range(count))
+        stop.detail = f"kept {kept} of {count} problems in {parts}; run the same command again to resume"
+        raise
+    rows = []
+    for i in range(count):
+        rows.extend(read_results(_part(parts, i)))
+    add_normalized_cost(rows)
+    write_results(out / "results.csv", rows)
+    (out / "summary.md").write_text(summary_markdown(rows, config))
+    plot_convergence(rows, out / "convergence.png",
+                     title=f"{config.env_id}, {config.planner.upper()}*, {count} problems")
+    return rows

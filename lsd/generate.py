@@ -1,0 +1,294 @@
+"""``lsd generate``: a demonstration dataset made (or resumed) from seeded problems, on the one job runner.
+
+Problem ``i`` is ``env.reset(seed=first_seed + i)``, solved by
+:func:`lsd.demonstrations.solve_demonstration`; every ``shard_size`` consecutive
+problems make a shard of :mod:`lsd.dataset_format`, written as soon as its
+problems are done.
+
+**Resume.** Rerunning with the same settings skips the shards the manifest
+lists (re-computing one whose file is missing or fails its hash, with a
+warning) and computes the rest; the result equals an uninterrupted run, byte
+for byte. Different settings against an existing dataset raise
+:class:`DatasetError` unless ``overwrite=True``.
+
+**Parallelism and stopping.** Problems go to :class:`lsd.jobs.JobRunner`: local
+worker processes (``workers``) or a Dask cluster (``scheduler``: an address or a
+``distributed.Client``; its workers need this package installed). Ctrl-C or
+SIGTERM stops every worker within seconds and keeps every shard written; the
+problems in flight are computed again on resume. One writer per folder: a second
+``lsd generate`` on the same folder is refused while the first runs.
+
+Example:
+    >>> import tempfile
+    >>> from lsd.generate import GenerateConfig, run_generate
+    >>> with tempfile.TemporaryDirectory() as out:
+    ...     config = GenerateConfig(out, "lsd/Geometric2D-v0", 3, n_samples=300, runs=1, states_per_problem=5)
+    ...     manifest = run_generate(config, progress=False)
+    >>> manifest["complete"], manifest["counts"]["rows"]
+    (True, 15)
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import warnings
+from contextlib import closing
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Callable
+
+import numpy as np
+
+from lsd.dataset_format import (FORMAT_VERSION, MANIFEST, SHARD_RE, TEMP_RE, new_manifest, read_manifest,
+                                sha256_file, write_manifest, write_shard)
+from lsd.demonstrations import DEFAULT_RUNS, DEFAULT_SAMPLES, DEFAULT_STATES, solve_demonstration
+from lsd.directory_lock import DirectoryLock
+from lsd.jobs import JobInterrupted, JobRunner
+from lsd_envs.registration import ENVS, make_env
+from planners.core.validation import positive_int
+from planners.errors import DatasetError, InvalidInput
+from planners.registry import PLANNERS
+from wrappers.samplers import SamplerSpec, check_model_dir, set_decoder_threads
+
+__all__ = ["DEFAULT_SHARD_SIZE", "GenerateConfig", "generate_dataset", "run_generate"]
+
+DEFAULT_SHARD_SIZE = 100
+#: settings that define a dataset's content (a resume must match them all)
+_SETTING_KEYS = ("env_id", "env_kwargs", "first_seed", "n_problems", "planner", "n_samples", "runs",
+                 "states_per_problem", "shard_size", "store_paths", "sampler", "model_sha256")
+#: what a manifest written before a setting existed means by it
+_SETTING_DEFAULTS = {"sampler": "uniform", "model_sha256": None}
+
+
+@dataclass
+class GenerateConfig:
+    """What to generate, validated on construction.
+
+    Attributes:
+        out: dataset folder (created if needed).
+        env_id: a registered lsd env id.
+        n_problems: M, the number of problems (seeds ``first_seed .. first_seed + M − 1``).
+        first_seed: S, the first problem seed.
+        planner: a name of :data:`planners.registry.PLANNERS` (``fmt`` by default).
+        n_samples: N, the planner's samples per run.
+        runs: R, runs per problem (the cheapest solution is kept).
+        states_per_problem: K, states stored per solved problem.
+        shard_size: problems per shard (the unit of resumption).
+        env_kwargs: keyword arguments for ``gym.make`` (recorded in the manifest).
+        store_paths: keep each solution's waypoints in the shards.
+        workers: local worker processes (1: in this process; None: ``os.cpu_count()``).
+        scheduler: a Dask scheduler address or ``distributed.Client``; replaces ``workers``.
+        overwrite: discard what ``out`` holds (manifest and shards) and start afresh.
+        sampler: the planner's sampler spec: ``uniform`` (default), ``hybrid`` or
+            ``learned:λ`` — *bootstrapped* demonstrations, planned with an earlier
+            model's λ-mixture (whose uniform share keeps FMT*'s guarantees); the
+            manifest records the model's sha256.
+        model: the model folder a learned sampler needs (``lsd train --out``).
+    """
+
+    out: str | os.PathLike
+    env_id: str
+    n_problems: int
+    first_seed: int = 0
+    planner: str = "fmt"
+    n_samples: int = DEFAULT_SAMPLES
+    runs: int = DEFAULT_RUNS
+    states_per_problem: int = DEFAULT_STATES
+    shard_size: int = DEFAULT_SHARD_SIZE
+    env_kwargs: dict = field(default_factory=dict)
+    store_paths: bool = True
+    workers: int | None = 1
+    scheduler: Any = None
+    overwrite: bool = False
+    sampler: str = "uniform"
+    model: str | os.PathLike | None = None
+
+    def __post_init__(self) -> None:
+        if self.env_id not in ENVS:
+            raise InvalidInput("env_id", f"one of {sorted(ENVS)}", self.env_id)
+        positive_int(self.n_problems, "n_problems")
+        positive_int(self.first_seed, "first_seed", minimum=0)
+        if self.planner not in PLANNERS:
+            raise InvalidInput("planner", f"one of {sorted(PLANNERS)}", self.planner)
+        for name in ("n_samples", "runs", "states_per_problem", "shard_size"):
+            positive_int(getattr(self, name), name)
+        if self.env_kwargs is None:
+            self.env_kwargs = {}
+        if not isinstance(self.env_kwargs, dict):
+            raise InvalidInput("env_kwargs", "a dict of keyword arguments", self.env_kwargs)
+        try:
+            json.dumps(self.env_kwargs, allow_nan=False)
+        except (TypeError, ValueError):
+            raise InvalidInput("env_kwargs", "JSON-serialisable values", self.env_kwargs) from None
+        self.env_kwargs = dict(self.env_kwargs)
+        if self.scheduler is not None and self.workers not in (None, 1):
+            raise InvalidInput("workers", "to be left out when a Dask scheduler is given", self.workers)
+        if self.scheduler is not None:
+            self.workers = 1
+        else:
+            self.workers = positive_int(os.cpu_count() or 1 if self.workers is None else self.workers, "workers")
+        spec = SamplerSpec.parse(self.sampler, field="sampler")
+        self.sampler = spec.text
+        if not spec.learned and self.model is not None:
+            raise InvalidInput("model", f"to be left out for sampler {spec.text!r} (only learned samplers use one)",
+                               str(self.model))
+        if spec.learned and self.model is None:
+            raise InvalidInput("model", f"a model folder (sampler {spec.text!r} is learned)", None)
+        if self.model is not None:
+            self.model = str(self.model)
+        out = Path(self.out)
+        if out.exists() and not out.is_dir():
+            raise InvalidInput("out", "a folder", str(out))
+
+    def settings(self, model_sha256: str | None) -> dict:
+        """The settings that define the dataset's content (the manifest's ``settings``)."""
+        settings = {"format_version": FORMAT_VERSION, "env_id": self.env_id, "env_kwargs": self.env_kwargs,
+                    "first_seed": int(self.first_seed), "n_problems": int(self.n_problems), "planner": self.planner,
+                    "n_samples": int(self.n_samples), "runs": int(self.runs),
+                    "states_per_problem": int(self.states_per_problem), "shard_size": int(self.shard_size),
+                    "store_paths": bool(self.store_paths)}
+        if self.sampler != "uniform":  # uniform datasets keep the settings (and digest) they always had
+            settings.update(sampler=self.sampler, model_sha256=model_sha256)
+        return settings
+
+    def get_params(self) -> dict:
+        """Every setting, as plain values."""
+        params = asdict(self)
+        params["out"] = str(self.out)
+        params["scheduler"] = None if self.scheduler is None else str(self.scheduler)
+        return params
+
+
+def generate_dataset(out, env_id: str, n_problems: int, *, progress: bool = True,
+                     on_shard: Callable[[dict], None] | None = None, **settings) -> dict:
+    """``run_generate(GenerateConfig(out, env_id, n_problems, **settings))``: the keyword form."""
+    return run_generate(GenerateConfig(out, env_id, n_problems, **settings), progress=progress, on_shard=on_shard)
+
+
+def _solve_task(task: dict) -> dict:
+    return solve_demonstration(**task)
+
+
+def run_generate(config: GenerateConfig, *, progress: bool = True,
+                 on_shard: Callable[[dict], None] | None = None) -> dict:
+    """Make (or resume) the dataset ``config`` describes; see the module docstring.
+
+    Args:
+        config: what to generate.
+        progress: show the progress bar (problems/s, ETA) on stderr.
+        on_shard: called with each shard's manifest entry once it is recorded.
+
+    Returns:
+        The manifest (as written to ``out/manifest.json``).
+
+    Raises:
+        InvalidInput: a bad model for the env.
+        DatasetError: ``out`` holds a dataset with other settings (and not ``overwrite``),
+            or an unreadable manifest.
+        JobInterrupted: SIGINT or SIGTERM; the message says what was kept.
+    """
+    model_sha = None
+    if config.model is not None:
+        model_sha = check_model_dir(config.model, config.env_id, config.env_kwargs, config.first_seed)["tensors"]["sha256"]
+    directory = Path(config.out)
+    directory.mkdir(parents=True, exist_ok=True)
+    with DirectoryLock(directory, "lsd generate"):
+        return _generate(config, directory, config.settings(model_sha), progress, on_shard)
+
+
+def _start(config: GenerateConfig, directory: Path, settings: dict) -> dict | None:
+    """The manifest to resume (None: start afresh); clears what a fresh start or a killed run left."""
+    settings_full = {**_SETTING_DEFAULTS, **settings}
+    try:
+        manifest = read_manifest(directory)
+    except DatasetError:
+        if not config.overwrite:
+            raise
+        manifest = None
+    if manifest is not None and not config.overwrite:
+        old = manifest.get("settings", {})
+        before = {k: old.get(k, _SETTING_DEFAULTS.get(k)) for k in _SETTING_KEYS}
+        diff = [k for k in _SETTING_KEYS if before[k] != settings_full[k]]
+        if diff:
+            detail = "; ".join(f"{k}: {before[k]!r} there, {settings_full[k]!r} now" for k in diff)
+            raise DatasetError(f"{directory / MANIFEST}: holds a dataset made with other settings ({detail}); "
+                               "pass --overwrite (overwrite=True) to replace it, or choose another folder")
+    if config.overwrite:
+        manifest = None
+    for f in directory.iterdir():
+        if TEMP_RE.match(f.name) or (manifest is None and (SHARD_RE.match(f.name) or f.name == MANIFEST)):
+            f.unlink()
+    return manifest
+
+
+def _finished_shards(directory: Path, manifest: dict) -> dict[int, dict]:
+    """The shards the manifest lists whose files are intact; drops the others from it."""
+    done: dict[int, dict] = {}
+    for entry in manifest["shards"]:
+        path = directory / entry["file"]
+        if path.is_file() and sha256_file(path) == entry["sha256"]:
+            done[entry["index"]] = entry
+        else:
+            warnings.warn(f"{path}: listed in the manifest but missing or failing its sha256; computing it again",
+                          stacklevel=3)
+    if len(done) != len(manifest["shards"]):
+        manifest["shards"] = list(done.values())
+        write_manifest(directory, manifest)
+    return done
+
+
+def _generate(config: GenerateConfig, directory: Path, settings: dict, progress: bool, on_shard) -> dict:
+    """The body of :func:`run_generate`, ``directory`` locked."""
+    manifest = _start(config, directory, settings)
+    # the first problem tells the shapes (and checks the env and its kwargs here, not in a worker)
+    env = make_env(config.env_id, **config.env_kwargs)
+    env.reset(seed=int(config.first_seed))
+    d = env.unwrapped.problem.dim
+    y_dim = int(np.asarray(env.unwrapped.conditioning_vector()).size)
+    n_shards = -(-config.n_problems // config.shard_size)
+    if manifest is None:
+        manifest = new_manifest(settings, env.unwrapped, n_shards)
+    write_manifest(directory, manifest)
+    done = _finished_shards(directory, manifest)
+
+    def shard_seeds(i: int) -> range:
+        lo = config.first_seed + i * config.shard_size
+        return range(lo, min(lo + config.shard_size, config.first_seed + config.n_problems))
+
+    pending = [i for i in range(n_shards) if i not in done]
+    tasks = [{"env_id": config.env_id, "env_kwargs": config.env_kwargs, "seed": s, "planner": config.planner,
+              "n_samples": config.n_samples, "runs": config.runs, "states_per_problem": config.states_per_problem,
+              "sampler": config.sampler, "model": config.model} for i in pending for s in shard_seeds(i)]
+    if not tasks:
+        return manifest
+    runner = JobRunner(workers=config.workers, scheduler=config.scheduler, progress=progress,
+                       desc=f"generate {config.env_id}", initializer=set_decoder_threads,
+                       initargs=(1 if config.model is not None else None,))
+    records: list[dict] = []
+    solved = [0]
+
+    def postfix(rec: dict) -> dict:
+        solved[0] += rec["solved"]
+        return {"solved": solved[0]}
+
+    try:
+        with closing(runner.map(_solve_task, tasks, total=config.n_problems,
+                                initial=config.n_problems - len(tasks), postfix=postfix)) as results:
+            for rec in results:
+                records.append(rec)
+                i = (rec["seed"] - config.first_seed) // config.shard_size
+                if len(records) < len(shard_seeds(i)):
+                    continue
+                entry = write_shard(directory, i, records, d, y_dim, config.runs, config.store_paths)
+                records = []
+                manifest["shards"].append(entry)
+                write_manifest(directory, manifest)
+                if on_shard is not None:
+                    on_shard(entry)
+    except JobInterrupted as stop:
+        c = manifest["counts"]
+        stop.detail = (f"kept {c['shards_done']} of {c['shards_total']} shards ({c['problems_done']} problems) in "
+                       f"{directory}; run the same command again to resume")
+        raise
+    return manifest

@@ -1,0 +1,103 @@
+"""The results table of ``lsd evaluate``: its columns, its CSV file, normalized cost and the summary.
+
+``results.csv`` has one row per problem × sampler × budget, columns :data:`COLUMNS`
+(the first seven are the documented contract). ``normalized_cost`` is the cost
+over the best cost any run found for the same problem.
+
+Example:
+    >>> from lsd.results import add_normalized_cost, summarize
+    >>> rows = [{"problem": 0, "sampler": s, "n_samples": 100, "success": True, "cost": c, "time_s": 0.01}
+    ...         for s, c in (("uniform", 1.2), ("learned:0.5", 1.0))]
+    >>> [r["normalized_cost"] for r in add_normalized_cost(rows)]
+    [1.2, 1.0]
+    >>> [(t["sampler"], t["success_rate"]) for t in summarize(rows)]
+    [('uniform', 1.0), ('learned:0.5', 1.0)]
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+from pathlib import Path
+
+import numpy as np
+
+from planners.core.files import atomic_write_bytes
+
+__all__ = ["COLUMNS", "add_normalized_cost", "read_results", "summarize", "summary_markdown", "write_results"]
+
+#: columns of results.csv (the first seven are the documented contract)
+COLUMNS = ["problem", "sampler", "n_samples", "success", "cost", "time_s", "collision_checks", "normalized_cost",
+           "planner", "seed", "status", "n_used", "rejection_rate"]
+
+
+def write_results(path: Path, rows: list[dict]) -> None:
+    """Write ``rows`` as a results CSV with the :data:`COLUMNS` header, atomically."""
+    buf = io.StringIO(newline="")
+    writer = csv.DictWriter(buf, fieldnames=COLUMNS)
+    writer.writeheader()
+    for row in rows:
+        writer.writerow({k: row.get(k, "") for k in COLUMNS})
+    atomic_write_bytes(path, buf.getvalue().encode())
+
+
+def _parse_value(key: str, value: str):
+    if key in ("problem", "n_samples", "collision_checks", "seed", "n_used"):
+        return int(value)
+    if key == "success":
+        return value == "True"
+    if key in ("cost", "time_s", "normalized_cost", "rejection_rate"):
+        return float(value) if value not in ("", "nan") else math.nan
+    return value
+
+
+def read_results(path) -> list[dict]:
+    """Rows of a results CSV (typed)."""
+    with open(path, newline="") as fh:
+        return [{k: _parse_value(k, v) for k, v in row.items()} for row in csv.DictReader(fh)]
+
+
+def add_normalized_cost(rows: list[dict]) -> list[dict]:
+    """Set ``normalized_cost`` = cost / the best cost found for the same problem by any run."""
+    best: dict[int, float] = {}
+    for r in rows:
+        if r["success"] and math.isfinite(r["cost"]):
+            best[r["problem"]] = min(best.get(r["problem"], math.inf), r["cost"])
+    for r in rows:
+        b = best.get(r["problem"])
+        r["normalized_cost"] = r["cost"] / b if r["success"] and b and b > 0 else math.nan
+    return rows
+
+
+def summarize(rows: list[dict]) -> list[dict]:
+    """Per sampler x budget: success rate, mean and std of normalized cost, median time."""
+    groups: dict[tuple, list[dict]] = {}
+    for r in rows:
+        groups.setdefault((r["sampler"], r["n_samples"]), []).append(r)
+    table = []
+    for (sampler, n), rs in groups.items():
+        costs = np.array([r["normalized_cost"] for r in rs if r["success"]])
+        table.append({
+            "sampler": sampler, "n_samples": n, "problems": len(rs),
+            "success_rate": float(np.mean([r["success"] for r in rs])),
+            "normalized_cost_mean": float(costs.mean()) if costs.size else math.nan,
+            "normalized_cost_std": float(costs.std()) if costs.size else math.nan,
+            "time_s_median": float(np.median([r["time_s"] for r in rs])),
+            "time_s_mean": float(np.mean([r["time_s"] for r in rs])),
+        })
+    order = {s: i for i, s in enumerate(dict.fromkeys(r["sampler"] for r in rows))}
+    return sorted(table, key=lambda t: (order[t["sampler"]], t["n_samples"]))
+
+
+def summary_markdown(rows: list[dict], config=None) -> str:
+    """The summary table as markdown."""
+    lines = []
+    if config is not None:
+        lines.append(f"{config.env_id}, planner {config.planner}, {len({r['problem'] for r in rows})} problems\n")
+    lines.append("| sampler | N | success | normalized cost (mean ± std, solved) | median time (ms) |")
+    lines.append("|---|---:|---:|---:|---:|")
+    for t in summarize(rows):
+        cost = "—" if math.isnan(t["normalized_cost_mean"]) else f"{t['normalized_cost_mean']:.3f} ± {t['normalized_cost_std']:.3f}"
+        lines.append(f"| {t['sampler']} | {t['n_samples']} | {t['success_rate']:.2f} | {cost} | {t['time_s_median'] * 1e3:.1f} |")
+    return "\n".join(lines) + "\n"

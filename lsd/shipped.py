@@ -1,0 +1,45 @@
+"""The models shipped with the package (package data, found through :mod:`importlib.resources`).
+
+Example:
+    >>> from lsd.shipped import SHIPPED, shipped_model_dir
+    >>> sorted(SHIPPED)
+    ['geometric2d', 'narrow_passage']
+    >>> (shipped_model_dir("geometric2d") / "config.json").is_file()
+    True
+"""
+
+from __future__ import annotations
+
+from importlib.resources import files
+from pathlib import Path
+
+from planners.errors import InvalidInput, ModelFileError
+
+__all__ = ["SHIPPED", "shipped_models_dir", "shipped_model_dir"]
+
+#: shipped model folder name -> the env id it was trained for
+SHIPPED = {"geometric2d": "lsd/Geometric2D-v0", "narrow_passage": "lsd/NarrowPassage-v0"}
+
+
+def shipped_models_dir() -> Path:
+    """The folder that holds the shipped models (inside the installed package)."""
+    return Path(str(files("lsd") / "models"))
+
+
+def shipped_model_dir(name: str, models: Path | None = None) -> Path:
+    """The folder of shipped model ``name`` (a key of :data:`SHIPPED`), checked to hold a model.
+
+    Args:
+        name: the model's name.
+        models: look here instead of the package's own folder.
+
+    Raises:
+        InvalidInput: an unknown name.
+        ModelFileError: no model in that folder.
+    """
+    if name not in SHIPPED:
+        raise InvalidInput("name", f"one of {sorted(SHIPPED)}", name)
+    folder = (shipped_models_dir() if models is None else Path(models)) / name
+    if not (folder / "config.json").is_file():
+        raise ModelFileError(f"{folder}: no shipped model here (regenerate with `bash scripts/make_models.sh`)")
+    return folder

@@ -1,5 +1,0 @@
-import sys
-
-from lsd_envs.cli import main
-
-sys.exit(main())

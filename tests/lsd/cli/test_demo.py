@@ -1,0 +1,26 @@
+"""lsd demo on a freshly trained tiny model (the shipped ones are exercised by the README command)."""
+
+import pytest
+
+from lsd.cli import main
+
+
+@pytest.mark.slow
+def test_demo_writes_tables_and_pictures(tmp_path):
+    data, models = tmp_path / "data", tmp_path / "models"
+    assert main(["generate", "--env", "lsd/Geometric2D-v0", "--problems", "30", "--out", str(data), "--samples", "500",
+                 "--runs", "1", "--workers", "1", "--no-progress"]) == 0
+    assert main(["train", "--env", "lsd/Geometric2D-v0", "--data", str(data), "--out", str(models / "geometric2d"),
+                 "--steps", "2500", "--hidden", "64,64", "--threads", "1", "--no-progress"]) == 0
+    out = tmp_path / "demo"
+    assert main(["demo", "--out", str(out), "--models", str(models), "--envs", "geometric2d", "--problems", "3",
+                 "--samples", "100,200", "--workers", "1", "--quiet"]) == 0
+    text = (out / "summary.md").read_text()
+    assert "| learned:0.5 | 200 |" in text and "| uniform | 100 |" in text
+    for f in ("learned_samples.png", "geometric2d/convergence.png", "geometric2d/results.csv"):
+        assert (out / f).stat().st_size > 1000
+
+
+def test_demo_without_models_says_how_to_make_them(tmp_path, capsys):
+    assert main(["demo", "--out", str(tmp_path / "d"), "--models", str(tmp_path / "none")]) == 2
+    assert "scripts/make_models.sh" in capsys.readouterr().err

@@ -1,0 +1,101 @@
+"""Building blocks of the CVAE: MLPs, the occupancy-grid encoder, and validation of integer tuples.
+
+Example:
+    >>> import torch
+    >>> from wrappers.learning.layers import GridEncoder, mlp
+    >>> mlp(4, (8, 8), 2, dropout=0.0)(torch.zeros(3, 4)).shape
+    torch.Size([3, 2])
+    >>> GridEncoder((11, 11))(torch.zeros(5, 121)).shape
+    torch.Size([5, 32])
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Sequence
+
+import numpy as np
+
+from planners.core.validation import positive_int
+from planners.errors import InvalidInput, MissingDependency
+
+try:
+    import torch
+    from torch import nn
+except ImportError:  # pragma: no cover - exercised only without torch
+    raise MissingDependency("torch", "learn", "wrappers.learning.layers") from None
+
+__all__ = ["GridEncoder", "int_tuple", "mlp"]
+
+
+def int_tuple(value: Any, name: str, minimum: int = 1, allow_empty: bool = False) -> tuple[int, ...]:
+    """``value`` (an integer or a sequence of them, each >= ``minimum``) as a tuple; else :class:`InvalidInput`."""
+    if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+        value = (value,)
+    try:
+        items = tuple(value)
+    except TypeError:
+        raise InvalidInput(name, f"a sequence of integers >= {minimum}", value) from None
+    if not items and not allow_empty:
+        raise InvalidInput(name, f"a non-empty sequence of integers >= {minimum}", value)
+    out = []
+    for item in items:
+        if isinstance(item, bool) or not isinstance(item, (int, np.integer)) or item < minimum:
+            raise InvalidInput(name, f"a sequence of integers >= {minimum}", value)
+        out.append(int(item))
+    return tuple(out)
+
+
+def mlp(n_in: int, hidden: tuple[int, ...], n_out: int, dropout: float) -> nn.Sequential:
+    """Linear + ReLU (+ dropout) per hidden width, then a linear output layer."""
+    layers: list[nn.Module] = []
+    width = n_in
+    for h in hidden:
+        layers += [nn.Linear(width, h), nn.ReLU()]
+        if dropout > 0:
+            layers.append(nn.Dropout(dropout))
+        width = h
+    layers.append(nn.Linear(width, n_out))
+    return nn.Sequential(*layers)
+
+
+class GridEncoder(nn.Module):
+    """Small convolutional encoder of a flattened occupancy grid.
+
+    Each layer is a 3-wide convolution with stride 2 and padding 1 followed by a
+    ReLU (so an 11 × 11 grid shrinks to 6 × 6, then 3 × 3), then a linear layer
+    with ReLU gives ``features`` outputs.
+
+    Args:
+        grid_shape: the grid's shape, 1-, 2- or 3-D, e.g. ``(11, 11)``; the
+            flattened grid is C-ordered (the last axis varies fastest).
+        channels: output channels of each convolution.
+        features: number of output features.
+
+    Example:
+        >>> import torch
+        >>> enc = GridEncoder((11, 11), channels=(4, 8), features=5)
+        >>> enc(torch.ones(3, 121)).shape
+        torch.Size([3, 5])
+    """
+
+    def __init__(self, grid_shape: Sequence[int], channels: Sequence[int] = (8, 16), features: int = 32):
+        super().__init__()
+        self.grid_shape = int_tuple(grid_shape, "grid_shape")
+        if len(self.grid_shape) not in (1, 2, 3):
+            raise InvalidInput("grid_shape", "a 1-, 2- or 3-D shape", grid_shape)
+        self.channels = int_tuple(channels, "grid_channels")
+        self.features = positive_int(features, "grid_features")
+        conv = {1: nn.Conv1d, 2: nn.Conv2d, 3: nn.Conv3d}[len(self.grid_shape)]
+        layers: list[nn.Module] = []
+        c_in, size = 1, list(self.grid_shape)
+        for c_out in self.channels:
+            layers += [conv(c_in, c_out, kernel_size=3, stride=2, padding=1), nn.ReLU()]
+            c_in, size = c_out, [(s - 1) // 2 + 1 for s in size]
+        self.conv = nn.Sequential(*layers)
+        self.proj = nn.Sequential(nn.Linear(c_in * math.prod(size), self.features), nn.ReLU())
+
+    def forward(self, grid: torch.Tensor) -> torch.Tensor:
+        """Features of flattened grids, shape (n, prod(grid_shape)) -> (n, features)."""
+        h = self.conv(grid.reshape(grid.shape[0], 1, *self.grid_shape))
+        return self.proj(h.flatten(1))

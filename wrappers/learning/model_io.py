@@ -1,0 +1,221 @@
+"""Saving and loading trained CVAEs: safetensors weights + a JSON description.
+
+A model directory holds two files:
+
+* ``model.safetensors`` — every tensor of the model's ``state_dict`` (weights
+  and the normalisation buffers ``x_mean``, ``x_std``, ``y_mean``, ``y_std``);
+* ``config.json`` — ``format`` (``"lsd-cvae"``), ``format_version``,
+  ``architecture`` (:meth:`CVAE.get_config`), ``env_id`` and
+  ``data_manifest_hash`` (taken from ``metadata`` when present, else null),
+  ``metadata`` (everything given), and ``tensors`` (file name and sha256 of the
+  weights, so a weights file from another save or a damaged one is caught).
+
+Both are written to a temporary file and moved into place with ``os.replace``;
+the weights go first, so an interrupted save leaves either the old pair or a
+pair whose hash mismatch :func:`load_model` reports. Nothing is pickled and
+nothing is read with ``torch.load``.
+
+Example:
+    >>> import tempfile, numpy as np, torch
+    >>> from wrappers.learning.cvae import CVAE
+    >>> from wrappers.learning.model_io import save_model, load_model
+    >>> _ = torch.manual_seed(0)
+    >>> model = CVAE(x_dim=2, y_dim=1, latent_dim=2, hidden=(8,))
+    >>> with tempfile.TemporaryDirectory() as tmp:
+    ...     _ = save_model(model, tmp, {"env_id": "lsd/NarrowPassage-v0"})
+    ...     again, config = load_model(tmp)
+    >>> config["env_id"], bool(np.array_equal(again.sample_numpy([0.0], 4, rng=0), model.sample_numpy([0.0], 4, rng=0)))
+    ('lsd/NarrowPassage-v0', True)
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+from planners.core.files import atomic_write_bytes
+from planners.errors import InvalidInput, MissingDependency, ModelFileError
+
+try:
+    import torch
+    from safetensors import SafetensorError
+    from safetensors.torch import load as _st_load
+    from safetensors.torch import save as _st_save
+except ImportError as err:  # pragma: no cover - exercised only without the extra
+    raise MissingDependency(getattr(err, "name", None) or "safetensors", "learn", "wrappers.learning.model_io") from None
+
+from wrappers.learning.cvae import CVAE
+
+__all__ = ["save_model", "load_model", "FORMAT", "FORMAT_VERSION", "MODEL_FILE", "CONFIG_FILE"]
+
+FORMAT = "lsd-cvae"
+FORMAT_VERSION = 1
+MODEL_FILE = "model.safetensors"
+CONFIG_FILE = "config.json"
+_REQUIRED = ("format", "format_version", "architecture", "tensors")
+
+
+def tensors_to_bytes(tensors: dict[str, "torch.Tensor"]) -> bytes:
+    """safetensors bytes of contiguous CPU copies of ``tensors``."""
+    return _st_save({k: v.detach().cpu().contiguous() for k, v in tensors.items()})
+
+
+def tensors_from_bytes(data: bytes, path: str | os.PathLike) -> dict[str, "torch.Tensor"]:
+    """Parse safetensors bytes; any failure is a :class:`ModelFileError` naming ``path``."""
+    try:
+        return _st_load(data)
+    except (SafetensorError, ValueError, RuntimeError, OSError) as err:
+        raise ModelFileError(f"{path}: not a readable safetensors file ({err})") from None
+
+
+def _json_bytes(obj: Any, field: str) -> bytes:
+    try:
+        return (json.dumps(obj, indent=2, sort_keys=True, allow_nan=False) + "\n").encode()
+    except (TypeError, ValueError) as err:
+        raise InvalidInput(field, "JSON-serialisable values (no NaN, no objects)", f"{err}") from None
+
+
+def save_model(model: CVAE, directory: str | os.PathLike, metadata: dict | None = None) -> Path:
+    """Write ``model.safetensors`` and ``config.json`` into ``directory`` (created if needed).
+
+    Args:
+        model: the trained model.
+        directory: target folder; existing model files there are replaced.
+        metadata: JSON-serialisable facts about the model (training config,
+            dataset, ...). Its ``env_id`` and ``data_manifest_hash`` entries are
+            also recorded at the top level of ``config.json``.
+
+    Returns:
+        The directory, as a ``Path``.
+    """
+    if not isinstance(model, CVAE):
+        raise InvalidInput("model", "a wrappers.learning.cvae.CVAE", type(model).__name__)
+    metadata = {} if metadata is None else metadata
+    if not isinstance(metadata, dict):
+        raise InvalidInput("metadata", "a dict", metadata)
+    directory = Path(directory)
+    directory.mkdir(parents=True, exist_ok=True)
+    data = tensors_to_bytes(model.state_dict())
+    config = {
+        "format": FORMAT,
+        "format_version": FORMAT_VERSION,
+        "architecture": model.get_config(),
+        "env_id": metadata.get("env_id"),
+        "data_manifest_hash": metadata.get("data_manifest_hash"),
+        "metadata": metadata,
+        "tensors": {"file": MODEL_FILE, "sha256": hashlib.sha256(data).hexdigest()},
+    }
+    config_bytes = _json_bytes(config, "metadata")
+    atomic_write_bytes(directory / MODEL_FILE, data)
+    atomic_write_bytes(directory / CONFIG_FILE, config_bytes)
+    return directory
+
+
+def read_config(directory: str | os.PathLike) -> dict:
+    """Parse and check ``config.json`` of a model directory (no weights are read)."""
+    path = Path(directory) / CONFIG_FILE
+    if not Path(directory).is_dir():
+        raise ModelFileError(f"{directory}: no such model directory")
+    try:
+        text = path.read_text()
+    except FileNotFoundError:
+        raise ModelFileError(f"{path}: missing (a model directory needs {CONFIG_FILE} and {MODEL_FILE})") from None
+    except (OSError, UnicodeDecodeError) as err:
+        raise ModelFileError(f"{path}: unreadable ({err})") from None
+    try:
+        config = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise ModelFileError(f"{path}: not valid JSON ({err})") from None
+    if not isinstance(config, dict):
+        raise ModelFileError(f"{path}: expected a JSON object, got {type(config).__name__}")
+    missing = [key for key in _REQUIRED if key not in config]
+    if missing:
+        raise ModelFileError(f"{path}: missing field(s) {', '.join(missing)}")
+    if config["format"] != FORMAT:
+        raise ModelFileError(f"{path}: format is {config['format']!r}, expected {FORMAT!r}")
+    if config["format_version"] != FORMAT_VERSION:
+        raise ModelFileError(
+            f"{path}: format_version is {config['format_version']!r}; this version of lsd reads {FORMAT_VERSION}"
+        )
+    tensors = config["tensors"]
+    if not isinstance(tensors, dict) or not isinstance(tensors.get("sha256"), str):
+        raise ModelFileError(f"{path}: field 'tensors' must be an object with a 'sha256' string")
+    if not isinstance(config["architecture"], dict):
+        raise ModelFileError(f"{path}: field 'architecture' must be an object, got {config['architecture']!r}")
+    return config
+
+
+def load_model(directory: str | os.PathLike, device: str = "cpu") -> tuple[CVAE, dict]:
+    """Load a model saved by :func:`save_model`, with safetensors only.
+
+    Args:
+        directory: the model folder.
+        device: torch device to put the model on.
+
+    Returns:
+        ``(model, config)``: the model in eval mode and the parsed ``config.json``.
+
+    Raises:
+        ModelFileError: a file is missing or corrupt, a field is missing or
+            wrong, the format version is unsupported, or a tensor's name or
+            shape does not fit the architecture; the message names the file.
+    """
+    config = read_config(directory)
+    cfg_path = Path(directory) / CONFIG_FILE
+    try:
+        model = CVAE.from_config(config["architecture"])
+    except (InvalidInput, TypeError) as err:
+        raise ModelFileError(f"{cfg_path}: field 'architecture' is not a valid CVAE configuration ({err})") from None
+    name = config["tensors"].get("file", MODEL_FILE)
+    if not isinstance(name, str) or Path(name).name != name or name in ("", ".", ".."):
+        raise ModelFileError(f"{cfg_path}: field 'tensors.file' must be a file name in the model directory, got {name!r}")
+    path = Path(directory) / name
+    try:
+        data = path.read_bytes()
+    except FileNotFoundError:
+        raise ModelFileError(f"{path}: missing (named by {cfg_path})") from None
+    except OSError as err:
+        raise ModelFileError(f"{path}: unreadable ({err})") from None
+    digest = hashlib.sha256(data).hexdigest()
+    if digest != config["tensors"]["sha256"]:
+        raise ModelFileError(
+            f"{path}: sha256 {digest[:16]}... does not match {config['tensors']['sha256'][:16]}... recorded in "
+            f"{cfg_path}: the weights are corrupt or come from another save"
+        )
+    tensors = tensors_from_bytes(data, path)
+    load_state(model, tensors, path)
+    model.to(device)
+    model.eval()
+    return model, config
+
+
+def load_state(model: "torch.nn.Module", tensors: dict[str, "torch.Tensor"], path: str | os.PathLike) -> None:
+    """Copy ``tensors`` into ``model`` after checking names, shapes and values.
+
+    Raises:
+        ModelFileError: naming ``path`` and the first tensors that do not fit.
+    """
+    expected = model.state_dict()
+    missing = sorted(set(expected) - set(tensors))
+    unexpected = sorted(set(tensors) - set(expected))
+    if missing or unexpected:
+        parts = []
+        if missing:
+            parts.append(f"missing tensors {missing[:5]}")
+        if unexpected:
+            parts.append(f"unexpected tensors {unexpected[:5]}")
+        raise ModelFileError(f"{path}: does not fit the architecture: {'; '.join(parts)}")
+    for name, ref in expected.items():
+        got = tensors[name]
+        if tuple(got.shape) != tuple(ref.shape):
+            raise ModelFileError(
+                f"{path}: tensor '{name}' has shape {tuple(got.shape)}, the architecture needs {tuple(ref.shape)}"
+            )
+        if not got.is_floating_point():
+            raise ModelFileError(f"{path}: tensor '{name}' has dtype {got.dtype}, expected a float tensor")
+        if not torch.isfinite(got).all():
+            raise ModelFileError(f"{path}: tensor '{name}' holds NaN or inf")
+    model.load_state_dict({k: v.to(expected[k].dtype) for k, v in tensors.items()}, strict=True)

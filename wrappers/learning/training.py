@@ -1,0 +1,456 @@
+"""Training the CVAE: Adam on the β-weighted ELBO, resumable checkpoints, logging.
+
+:func:`train_cvae` splits the data (the last ``val_fraction`` of the rows is
+held out, without shuffling, as in the reference notebook — order rows by
+problem so that held-out rows come from unseen problems), fits the
+normalisation on the training rows, and runs ``steps`` Adam steps on batches
+drawn with replacement.
+
+Determinism: ``torch.manual_seed(seed)`` fixes the initial weights and the
+dropout masks (global torch RNG), and one ``torch.Generator`` seeded with
+``seed`` draws batch indices and the reparameterisation noise. Validation uses
+its own generator (seed + 1, fresh at each evaluation), so evaluating never
+changes the training run.
+
+Checkpoints (with ``out_dir``): every ``checkpoint_every`` steps and at the end,
+``checkpoint-<step>.safetensors`` (model tensors as ``model.<name>``, Adam state
+as ``optim.<param index>.<key>``) is written, then ``checkpoint.json`` (step,
+config, data hash, history, running sums, both RNG states as lists of bytes,
+the tensors file's sha256) — each to a temporary file moved into place with
+``os.replace``; the JSON is the commit point, older tensor files are removed
+after it. With ``resume=True`` a run picks up the latest checkpoint, and on the
+CPU ends with the same weights, bit for bit, as an uninterrupted run. The final
+model also goes to ``out_dir/model`` (:func:`wrappers.learning.model_io.save_model`).
+Nothing is pickled.
+
+Example:
+    >>> import numpy as np
+    >>> from wrappers.learning.training import TrainConfig, train_cvae
+    >>> rng = np.random.default_rng(0)
+    >>> y = rng.choice([-1.0, 1.0], size=(200, 1))
+    >>> x = 2 * y + 0.3 * rng.normal(size=(200, 2))
+    >>> config = TrainConfig(steps=20, batch_size=32, hidden=(16,), log_every=10, lr=1e-3)
+    >>> result = train_cvae(x, y, config, progress=False)
+    >>> [entry["step"] for entry in result.history], result.model.sample_numpy([1.0], 3, rng=0).shape
+    ([10, 20], (3, 2))
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import math
+import os
+import time
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+from tqdm.auto import tqdm
+
+from planners.core.validation import positive, positive_int
+from planners.errors import InvalidInput, MissingDependency
+from wrappers.learning.cvae import CVAE
+from wrappers.learning.layers import int_tuple
+from wrappers.learning.loss import DEFAULT_BETA, negative_elbo, objective
+from wrappers.learning.checkpoints import (
+    CHECKPOINT_FILE,
+    CHECKPOINT_VERSION,
+    read_checkpoint,
+    restore_checkpoint,
+    write_checkpoint,
+)
+from wrappers.learning.model_io import save_model
+
+__all__ = ["TrainConfig", "TrainResult", "train_cvae", "CHECKPOINT_FILE", "CHECKPOINT_VERSION"]
+
+#: Config fields that may change between an interrupted run and its resumption.
+_RESUMABLE_CHANGES = frozenset({"steps", "checkpoint_every", "log_every", "tensorboard_dir", "device", "num_threads"})
+_EVAL_CHUNK = 8192
+
+
+@dataclass
+class TrainConfig:
+    """Everything that defines a training run (flat, JSON-friendly).
+
+    Args:
+        steps: Adam steps in total (the reference ran 500k).
+        batch_size: rows per step (drawn with replacement).
+        lr: Adam learning rate.
+        beta: weight of the KL term (see :data:`wrappers.learning.cvae.DEFAULT_BETA`).
+        recon_weights: per-dimension reconstruction weights, length ``x_dim``
+            (e.g. :data:`wrappers.learning.cvae.REFERENCE_RECON_WEIGHTS`); None = ones.
+        latent_dim: dimension of ``z``.
+        hidden: hidden layer widths of encoder and decoder.
+        dropout: dropout probability while training.
+        seed: seed of weights, batches, noise and dropout.
+        val_fraction: fraction of rows (the last ones) held out, in [0, 1).
+        checkpoint_every: steps between checkpoints (needs ``out_dir``); None = only at the end.
+        log_every: steps between history entries (train loss averaged over them, validation metrics).
+        tensorboard_dir: write TensorBoard scalars here (needs the ``tensorboard`` package).
+        device: torch device, e.g. ``"cpu"`` or ``"cuda"``.
+        grid_shape: occupancy-grid shape of the last entries of ``y`` to encode
+            with a small CNN (see :class:`wrappers.learning.cvae.CVAE`); None = plain MLP.
+        grid_channels: convolution channels of the grid encoder.
+        grid_features: number of grid features.
+        num_threads: torch intra-op threads during training (restored after);
+            None = leave torch's setting. One thread is often as fast for small
+            models and far steadier on a busy machine. Bit-for-bit resumption
+            assumes the same thread count.
+
+    Example:
+        >>> TrainConfig(steps=10, hidden=[32, 32]).hidden
+        (32, 32)
+        >>> TrainConfig(steps=0)
+        Traceback (most recent call last):
+        ...
+        planners.errors.InvalidInput: steps: expected an integer >= 1, got 0
+    """
+
+    steps: int = 500_000
+    batch_size: int = 256
+    lr: float = 1e-4
+    beta: float = DEFAULT_BETA
+    recon_weights: tuple[float, ...] | None = None
+    latent_dim: int = 3
+    hidden: tuple[int, ...] = (512, 512)
+    dropout: float = 0.0
+    seed: int = 0
+    val_fraction: float = 0.2
+    checkpoint_every: int | None = 10_000
+    log_every: int = 1_000
+    tensorboard_dir: str | None = None
+    device: str = "cpu"
+    grid_shape: tuple[int, ...] | None = None
+    grid_channels: tuple[int, ...] = (8, 16)
+    grid_features: int = 32
+    num_threads: int | None = None
+
+    def __post_init__(self) -> None:
+        self.steps = positive_int(self.steps, "steps")
+        self.batch_size = positive_int(self.batch_size, "batch_size")
+        self.lr = positive(self.lr, "lr")
+        self.beta = positive(self.beta, "beta", allow_zero=True)
+        if self.recon_weights is not None:
+            try:
+                weights = tuple(float(w) for w in self.recon_weights)
+            except (TypeError, ValueError):
+                raise InvalidInput("recon_weights", "a sequence of numbers >= 0 or None", self.recon_weights) from None
+            if not weights or not all(math.isfinite(w) and w >= 0 for w in weights):
+                raise InvalidInput("recon_weights", "a non-empty sequence of finite numbers >= 0", self.recon_weights)
+            self.recon_weights = weights
+        self.latent_dim = positive_int(self.latent_dim, "latent_dim")
+        self.hidden = int_tuple(self.hidden, "hidden")
+        dropout = positive(self.dropout, "dropout", allow_zero=True)
+        if dropout >= 1:
+            raise InvalidInput("dropout", "a probability in [0, 1)", self.dropout)
+        self.dropout = dropout
+        self.seed = positive_int(self.seed, "seed", minimum=0)
+        val = positive(self.val_fraction, "val_fraction", allow_zero=True)
+        if val >= 1:
+            raise InvalidInput("val_fraction", "a fraction in [0, 1)", self.val_fraction)
+        self.val_fraction = val
+        if self.checkpoint_every is not None:
+            self.checkpoint_every = positive_int(self.checkpoint_every, "checkpoint_every")
+        self.log_every = positive_int(self.log_every, "log_every")
+        if self.tensorboard_dir is not None:
+            self.tensorboard_dir = os.fspath(self.tensorboard_dir)
+        try:
+            torch.device(self.device)
+        except (RuntimeError, TypeError):
+            raise InvalidInput("device", "a torch device such as 'cpu' or 'cuda'", self.device) from None
+        self.device = str(self.device)
+        if self.grid_shape is not None:
+            self.grid_shape = int_tuple(self.grid_shape, "grid_shape")
+        self.grid_channels = int_tuple(self.grid_channels, "grid_channels")
+        self.grid_features = positive_int(self.grid_features, "grid_features")
+        if self.num_threads is not None:
+            self.num_threads = positive_int(self.num_threads, "num_threads")
+
+    def to_dict(self) -> dict:
+        """JSON-friendly dictionary (tuples as lists)."""
+        out = dataclasses.asdict(self)
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in out.items()}
+
+    @classmethod
+    def from_dict(cls, data: dict) -> "TrainConfig":
+        """Inverse of :meth:`to_dict`; unknown keys are an error."""
+        names = {f.name for f in dataclasses.fields(cls)}
+        unknown = sorted(set(data) - names)
+        if unknown:
+            raise InvalidInput("TrainConfig", f"only the fields {sorted(names)}", f"unknown keys {unknown}")
+        return cls(**data)
+
+
+@dataclass
+class TrainResult:
+    """What :func:`train_cvae` returns.
+
+    Attributes:
+        model: the trained model, in eval mode, on ``config.device``.
+        history: one dict per ``log_every`` steps: ``step``, ``train_loss``,
+            ``train_recon``, ``train_kl`` (means over those steps) and, with a
+            validation split, ``val_loss``, ``val_recon``, ``val_kl`` and
+            ``val_nelbo`` (see :func:`wrappers.learning.cvae.negative_elbo`).
+        final: the validation metrics of the final model (empty without a split).
+        wall_time: seconds spent in this call.
+        steps_run: Adam steps taken in this call.
+        resumed_from: the checkpoint step this call started from, or None.
+        config: the configuration used.
+        out_dir: where checkpoints and ``model/`` were written, or None.
+    """
+
+    model: CVAE
+    history: list[dict]
+    final: dict
+    wall_time: float
+    steps_run: int
+    resumed_from: int | None
+    config: TrainConfig
+    out_dir: Path | None = None
+
+    @property
+    def steps_per_second(self) -> float:
+        """Adam steps per second in this call (NaN when none were taken)."""
+        return self.steps_run / self.wall_time if self.steps_run and self.wall_time > 0 else float("nan")
+
+
+def _as_data(value: Any, name: str) -> np.ndarray:
+    try:
+        arr = np.asarray(value, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidInput(name, "a numeric array of shape (N, dim)", value) from None
+    if arr.ndim != 2:
+        raise InvalidInput(name, "an array of shape (N, dim)", f"shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidInput(name, "finite values (no NaN or inf)", arr)
+    return arr
+
+
+def _data_hash(x: np.ndarray, y: np.ndarray) -> str:
+    h = hashlib.sha256()
+    for arr in (x, y):
+        h.update(str(arr.shape).encode())
+        h.update(np.ascontiguousarray(arr, dtype=np.float64).tobytes())
+    return h.hexdigest()
+
+
+def _summary_writer(logdir: str):
+    try:
+        from torch.utils.tensorboard import SummaryWriter
+    except ImportError:
+        raise MissingDependency("tensorboard", "tensorboard", "TensorBoard logging (TrainConfig.tensorboard_dir)") from None
+    return SummaryWriter(log_dir=logdir)
+
+
+def _evaluate(model: CVAE, x_val, y_val, config: TrainConfig, weights, device) -> dict:
+    """Validation metrics with fixed noise (generator seeded seed + 1)."""
+    if x_val is None:
+        return {}
+    was_training = model.training
+    model.eval()
+    gen = torch.Generator().manual_seed(config.seed + 1)
+    n = x_val.shape[0]
+    recon_sum = kl_sum = 0.0
+    with torch.no_grad():
+        for start in range(0, n, _EVAL_CHUNK):
+            xb, yb = x_val[start : start + _EVAL_CHUNK], y_val[start : start + _EVAL_CHUNK]
+            eps = torch.randn((xb.shape[0], config.latent_dim), generator=gen)
+            recon, kl = model.loss_terms(xb.to(device), yb.to(device), eps.to(device), weights)
+            recon_sum += float(recon.double().sum())
+            kl_sum += float(kl.double().sum())
+    model.train(was_training)
+    recon, kl = recon_sum / n, kl_sum / n
+    loss = recon + config.beta * kl
+    return {
+        "val_loss": loss,
+        "val_recon": recon,
+        "val_kl": kl,
+        "val_nelbo": negative_elbo(loss, model, config.beta, config.recon_weights),
+    }
+
+
+def _check_compatible(record: dict, config: TrainConfig, data_sha: str, path: Path) -> None:
+    saved = record["config"]
+    now = config.to_dict()
+    for key, value in now.items():
+        if key in _RESUMABLE_CHANGES:
+            continue
+        if saved.get(key) != value:
+            raise InvalidInput(
+                f"config.{key}",
+                f"{saved.get(key)!r} as in the checkpoint {path} (or pass resume=False / another out_dir)",
+                value,
+            )
+    if record["data_sha256"] != data_sha:
+        raise InvalidInput(
+            "x, y",
+            f"the data the checkpoint {path} was trained on (sha256 {record['data_sha256'][:16]}...)",
+            f"data with sha256 {data_sha[:16]}...",
+        )
+    if record["step"] > config.steps:
+        raise InvalidInput("config.steps", f"at least the checkpoint's step {record['step']} ({path})", config.steps)
+
+
+# ----------------------------------------------------------------- training
+def train_cvae(
+    x: Any,
+    y: Any,
+    config: TrainConfig,
+    out_dir: str | os.PathLike | None = None,
+    progress: bool = True,
+    resume: bool = True,
+    metadata: dict | None = None,
+) -> TrainResult:
+    """Train a :class:`wrappers.learning.cvae.CVAE` on states ``x`` given conditions ``y``.
+
+    Args:
+        x: states, shape (N, x_dim).
+        y: conditions, shape (N, y_dim), row ``i`` belonging to ``x[i]``.
+        config: the run's :class:`TrainConfig`.
+        out_dir: folder for checkpoints and the final model (``out_dir/model``);
+            None = keep nothing on disk.
+        progress: show a tqdm bar with the running loss.
+        resume: continue from a checkpoint in ``out_dir`` if there is one (the
+            config may differ only in ``steps``, ``checkpoint_every``,
+            ``log_every``, ``tensorboard_dir``, ``device``, ``num_threads``; the
+            data must be the same). A damaged checkpoint raises
+            :class:`planners.errors.ModelFileError` rather than starting over.
+        metadata: extra JSON facts for the saved model (``env_id``,
+            ``data_manifest_hash``, ...); the training config is added.
+
+    Returns:
+        A :class:`TrainResult`.
+
+    Note:
+        Sets the global torch seed (``torch.manual_seed(config.seed)``) and, on
+        resumption, the global torch RNG state.
+    """
+    if not isinstance(config, TrainConfig):
+        raise InvalidInput("config", "a TrainConfig", type(config).__name__)
+    if config.num_threads is None:
+        return _train(x, y, config, out_dir, progress, resume, metadata)
+    previous = torch.get_num_threads()
+    torch.set_num_threads(config.num_threads)
+    try:
+        return _train(x, y, config, out_dir, progress, resume, metadata)
+    finally:
+        torch.set_num_threads(previous)
+
+
+def _train(x, y, config: TrainConfig, out_dir, progress: bool, resume: bool, metadata) -> TrainResult:
+    t0 = time.perf_counter()
+    x = _as_data(x, "x")
+    y = _as_data(y, "y")
+    if x.shape[0] != y.shape[0]:
+        raise InvalidInput("y", f"{x.shape[0]} rows, one per row of x", f"shape {y.shape}")
+    n_total, x_dim = x.shape
+    y_dim = y.shape[1]
+    if config.recon_weights is not None and len(config.recon_weights) != x_dim:
+        raise InvalidInput("config.recon_weights", f"{x_dim} weights (one per dimension of x)", config.recon_weights)
+    n_val = int(math.floor(n_total * config.val_fraction))
+    n_train = n_total - n_val
+    if n_train < 1:
+        raise InvalidInput("x", "at least one training row after the validation split", f"{n_total} rows")
+    device = torch.device(config.device)
+    data_sha = _data_hash(x, y)
+
+    torch.manual_seed(config.seed)
+    model = CVAE(
+        x_dim, y_dim, config.latent_dim, config.hidden, config.dropout,
+        grid_shape=config.grid_shape, grid_channels=config.grid_channels, grid_features=config.grid_features,
+    )
+    model.fit_normalization(x[:n_train], y[:n_train])
+    model.to(device)
+    model.train()
+    optimizer = torch.optim.Adam(model.parameters(), lr=config.lr)
+    gen = torch.Generator().manual_seed(config.seed)
+    weights = None
+    if config.recon_weights is not None:
+        weights = torch.tensor(config.recon_weights, dtype=torch.float32, device=device)
+
+    x_tr = torch.from_numpy(x[:n_train].astype(np.float32)).to(device)
+    y_tr = torch.from_numpy(y[:n_train].astype(np.float32)).to(device)
+    x_val = torch.from_numpy(x[n_train:].astype(np.float32)) if n_val else None
+    y_val = torch.from_numpy(y[n_train:].astype(np.float32)) if n_val else None
+
+    step, history, sums = 0, [], [0.0, 0.0, 0.0, 0]
+    resumed_from = None
+    out_path = Path(out_dir) if out_dir is not None else None
+    if out_path is not None:
+        out_path.mkdir(parents=True, exist_ok=True)
+        found = read_checkpoint(out_path) if resume else None
+        if found is not None:
+            record, tensors = found
+            ckpt = out_path / CHECKPOINT_FILE
+            _check_compatible(record, config, data_sha, ckpt)
+            restore_checkpoint(record, tensors, model, optimizer, gen, ckpt)
+            step, history, sums = int(record["step"]), list(record["history"]), list(record["sums"])
+            resumed_from = step
+
+    writer = _summary_writer(config.tensorboard_dir) if config.tensorboard_dir is not None else None
+    meta = {"config": config.to_dict(), "data_sha256": data_sha, "n_train": n_train, "n_val": n_val}
+    start_step = step
+    bar = tqdm(total=config.steps, initial=step, desc="train cvae", unit="step", disable=not progress)
+    try:
+        while step < config.steps:
+            idx = torch.randint(n_train, (config.batch_size,), generator=gen)
+            eps = torch.randn((config.batch_size, config.latent_dim), generator=gen)
+            idx_d = idx.to(device)
+            recon, kl = model.loss_terms(x_tr[idx_d], y_tr[idx_d], eps.to(device), weights)
+            loss = objective(recon, kl, config.beta)
+            optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            optimizer.step()
+            step += 1
+            sums[0] += float(loss.detach())
+            sums[1] += float(recon.detach().mean())
+            sums[2] += float(kl.detach().mean())
+            sums[3] += 1
+            bar.update(1)
+            if step % config.log_every == 0:
+                count = sums[3]
+                entry = {"step": step, "train_loss": sums[0] / count, "train_recon": sums[1] / count,
+                         "train_kl": sums[2] / count}
+                entry.update(_evaluate(model, x_val, y_val, config, weights, device))
+                history.append(entry)
+                sums = [0.0, 0.0, 0.0, 0]
+                postfix = {"loss": f"{entry['train_loss']:.4g}"}
+                if "val_loss" in entry:
+                    postfix["val"] = f"{entry['val_loss']:.4g}"
+                bar.set_postfix(postfix, refresh=False)
+                if writer is not None:
+                    for key, value in entry.items():
+                        if key != "step" and math.isfinite(value):
+                            writer.add_scalar(f"cvae/{key}", value, step)
+            elif step % 100 == 0 and sums[3]:
+                bar.set_postfix({"loss": f"{sums[0] / sums[3]:.4g}"}, refresh=False)
+            if out_path is not None and config.checkpoint_every and step % config.checkpoint_every == 0:
+                write_checkpoint(out_path, step, model, optimizer, gen, {**meta, "history": history, "sums": sums})
+        if out_path is not None and step != resumed_from:
+            if not (config.checkpoint_every and step % config.checkpoint_every == 0):
+                write_checkpoint(out_path, step, model, optimizer, gen, {**meta, "history": history, "sums": sums})
+    finally:
+        bar.close()
+        if writer is not None:
+            writer.close()
+
+    model.eval()
+    final = _evaluate(model, x_val, y_val, config, weights, device)
+    if out_path is not None:
+        clean = {k: (v if math.isfinite(v) else None) for k, v in final.items()}
+        info = {**(metadata or {}), "train_config": config.to_dict(), "train_data_sha256": data_sha,
+                "train_steps": step, "final": clean}
+        save_model(model, out_path / "model", info)
+    return TrainResult(
+        model=model,
+        history=history,
+        final=final,
+        wall_time=time.perf_counter() - t0,
+        steps_run=step - start_step,
+        resumed_from=resumed_from,
+        config=config,
+        out_dir=out_path,
+    )
