@@ -37,7 +37,7 @@ def main(argv=None) -> int:
                 ok += r.success
                 if r.success:
                     costs.append(r.cost)
-            med = lambda k: 1e3 * float(np.median([x[k] for x in splits]))  # noqa: E731
+            med = lambda k, splits=splits: 1e3 * float(np.median([x[k] for x in splits]))  # noqa: E731
             print(f"| {d} | {n} | {ok}/{args.problems} | {1e3 * np.median(times):.1f} | {med('neighbors_s'):.1f} | "
                   f"{med('search_s'):.1f} | {med('sampling_s'):.1f} | {np.mean(costs):.4f} |")
     return 0

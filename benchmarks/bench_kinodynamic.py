@@ -26,7 +26,7 @@ def machine() -> str:
     try:
         cpu = [line.split(":", 1)[1].strip() for line in subprocess.run(["lscpu"], capture_output=True, text=True).stdout.splitlines()
                if line.startswith("Model name")][0]
-    except Exception:  # pragma: no cover
+    except Exception:  # noqa: BLE001  # pragma: no cover
         cpu = platform.processor()
     import os
 
@@ -63,13 +63,14 @@ def main(argv=None) -> int:
                              "cost": r.cost if r.success else None, "time_s": r.time_s,
                              "radius": r.info["radius"], "edges": r.info["n_edges"], **split})
     lines = [f"Machine: {machine()}", "", f"Command: `python {' '.join(sys.argv)}`", "",
-             "| env | n | success | mean cost (solved) | median time (s) | sampling | neighbours + costs | collision | search | mean out-degree |",
+             "| env | n | success | mean cost (solved) | median time (s) | sampling | neighbours + costs | collision | "
+             "search | mean out-degree |",
              "|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
     for env_id in args.envs:
         for n in args.samples:
             rs = [r for r in rows if r["env"] == env_id and r["n"] == n]
             costs = [r["cost"] for r in rs if r["success"]]
-            med = lambda k: float(np.median([r[k] for r in rs]))  # noqa: E731
+            med = lambda k, rs=rs: float(np.median([r[k] for r in rs]))  # noqa: E731
             lines.append(f"| {env_id} | {n} | {np.mean([r['success'] for r in rs]):.2f} | "
                          f"{np.mean(costs) if costs else float('nan'):.3f} | {med('time_s'):.3f} | {med('sampling_s'):.3f} | "
                          f"{med('neighbors_s'):.3f} | {med('collision_s'):.3f} | {med('search_s'):.3f} | "

@@ -158,7 +158,7 @@ def load_shard(path, sha256: str | None = None) -> dict[str, np.ndarray]:
     try:
         with np.load(path, allow_pickle=False) as data:
             return {name: data[name] for name in data.files}
-    except Exception as err:  # zipfile.BadZipFile, ValueError, OSError, EOFError, ...
+    except Exception as err:  # noqa: BLE001 - zipfile.BadZipFile, ValueError, OSError, EOFError, ...
         raise DatasetError(f"{path}: expected a readable .npz shard, got {type(err).__name__}: {err}") from None
 
 
@@ -213,7 +213,7 @@ def software_versions() -> dict:
         from importlib.metadata import version
 
         versions["lsd"] = version("lsd")
-    except Exception:  # not installed as a distribution
+    except Exception:  # noqa: BLE001 - not installed as a distribution
         versions["lsd"] = None
     return versions
 

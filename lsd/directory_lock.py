@@ -34,7 +34,7 @@ class DirectoryLock:
         self.command = command
         self.fh = None
 
-    def __enter__(self) -> "DirectoryLock":
+    def __enter__(self) -> DirectoryLock:
         try:
             import fcntl
         except ImportError:  # pragma: no cover - not POSIX

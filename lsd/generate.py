@@ -33,15 +33,25 @@ from __future__ import annotations
 import json
 import os
 import warnings
+from collections.abc import Callable
 from contextlib import closing
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any, Callable
+from typing import Any
 
 import numpy as np
 
-from lsd.dataset_format import (FORMAT_VERSION, MANIFEST, SHARD_RE, TEMP_RE, new_manifest, read_manifest,
-                                sha256_file, write_manifest, write_shard)
+from lsd.dataset_format import (
+    FORMAT_VERSION,
+    MANIFEST,
+    SHARD_RE,
+    TEMP_RE,
+    new_manifest,
+    read_manifest,
+    sha256_file,
+    write_manifest,
+    write_shard,
+)
 from lsd.demonstrations import DEFAULT_RUNS, DEFAULT_SAMPLES, DEFAULT_STATES, solve_demonstration
 from lsd.directory_lock import DirectoryLock
 from lsd.jobs import JobInterrupted, JobRunner

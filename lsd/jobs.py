@@ -35,10 +35,11 @@ import threading
 import time
 import traceback
 from collections import deque
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import dataclass
 from multiprocessing.connection import wait
-from typing import Any, Callable, Iterator, Sequence
+from typing import Any
 
 from planners.core.validation import positive_int
 from planners.errors import InvalidInput, LsdError, MissingDependency
@@ -119,7 +120,7 @@ def _portable_error(err: BaseException) -> BaseException:
     try:
         pickle.loads(pickle.dumps(err))
         return err
-    except Exception:
+    except Exception:  # noqa: BLE001 - whatever fails to pickle goes back as text
         text = "".join(traceback.format_exception(err)).rstrip()
         return RuntimeError(f"{type(err).__name__} in a worker: {err}\n{text}")
 

@@ -1,14 +1,14 @@
 #!/usr/bin/env bash
 # Regenerate the shipped models from scratch: demonstrations -> training (-> bootstrapped demonstrations -> training).
 # Run from the repository root in an environment with the project installed (`pip install -e ".[learn]"`).
-# Intermediate models go to data/models/ (not shipped). Wall times measured on the 2-core development machine
+# The shipped models are package data in lsd/models/; intermediate ones go to data/models/ (not shipped). Wall times measured on the 2-core development machine
 # are in benchmarks/RESULTS.md section 3.
 set -euo pipefail
 WORKERS=${WORKERS:-2}
 
 # --- Geometric2D: 10000 problems (seeds 0..9999), best of 3 FMT* runs at N = 4000, 50 states each (~500k rows)
 lsd generate --env lsd/Geometric2D-v0 --problems 10000 --out data/geo2d_10k --workers "$WORKERS"
-lsd train --env lsd/Geometric2D-v0 --data data/geo2d_10k --out models/geometric2d \
+lsd train --env lsd/Geometric2D-v0 --data data/geo2d_10k --out lsd/models/geometric2d \
     --steps 20000 --lr 1e-3 --beta 1e-3 --threads 1
 
 # --- NarrowPassage: the paper's iterative retraining (uniform-sampling solutions of the double integrator are
@@ -29,10 +29,10 @@ lsd train --env lsd/NarrowPassage-v0 --data data/np_boot2 --out data/models/np_r
 # Round 3 (shipped): 8000 problems (seeds 0..7999), best of 2 runs at N = 500 with round 2's mixture.
 lsd generate --env lsd/NarrowPassage-v0 --problems 8000 --out data/np_boot3 --samples 500 --runs 2 \
     --sampler learned:0.5 --model data/models/np_round2 --workers "$WORKERS"
-lsd train --env lsd/NarrowPassage-v0 --data data/np_boot3 --out models/narrow_passage \
+lsd train --env lsd/NarrowPassage-v0 --data data/np_boot3 --out lsd/models/narrow_passage \
     --steps 15000 --lr 1e-3 --beta 4e-3 --recon-weights auto --threads 1
 
 # the shipped folders keep only the model and its training record (checkpoints are not shipped)
-rm -rf models/geometric2d/checkpoints models/narrow_passage/checkpoints
-cp data/geo2d_10k/manifest.json models/geometric2d/data_manifest.json
-cp data/np_boot3/manifest.json models/narrow_passage/data_manifest.json
+rm -rf lsd/models/geometric2d/checkpoints lsd/models/narrow_passage/checkpoints
+cp data/geo2d_10k/manifest.json lsd/models/geometric2d/data_manifest.json
+cp data/np_boot3/manifest.json lsd/models/narrow_passage/data_manifest.json

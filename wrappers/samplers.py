@@ -44,7 +44,7 @@ class SamplerSpec:
     decay: float = 1.0
 
     @classmethod
-    def parse(cls, text: str, field: str = "sampler") -> "SamplerSpec":
+    def parse(cls, text: str, field: str = "sampler") -> SamplerSpec:
         """Parse a spec; a bad one raises :class:`InvalidInput` naming ``field``."""
         if not isinstance(text, str):
             raise InvalidInput(field, "a sampler spec string such as 'uniform' or 'learned:0.5'", text)

@@ -1,11 +1,12 @@
 import csv
+import json
 import math
 
 import pytest
 
-from planners.errors import InvalidInput
 from lsd.evaluate import EvalConfig, run_evaluation
 from lsd.results import COLUMNS, read_results
+from planners.errors import InvalidInput
 from wrappers.samplers import SamplerSpec
 
 
@@ -77,3 +78,25 @@ def test_problem_file(tmp_path):
     assert len(rows) == 2 and all(r["success"] for r in rows)
     assert [r["problem"] for r in rows] == [0, 1]
     assert seeded[0]["success"] and rows[0]["success"]
+
+
+@pytest.mark.slow
+def test_time_s_never_includes_compilation(tmp_path):
+    """On a cold numba cache, the first row of a problem takes as long as its tenth (kernels warm before the clock)."""
+    import os
+    import subprocess
+    import sys
+
+    script = (
+        "import json\n"
+        "from lsd.evaluate import evaluate_problem\n"
+        "task = {'index': 0, 'seed': 3, 'env_id': 'lsd/NarrowPassage-v0', 'samplers': ['uniform'],\n"
+        "        'budgets': [300] * 10, 'planner': 'fmt', 'model': None, 'time_limit': None}\n"
+        "print(json.dumps([r['time_s'] for r in evaluate_problem(task)]))\n"
+    )
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cold-cache"))
+    run = subprocess.run([sys.executable, "-c", script], capture_output=True, text=True, timeout=600, env=env)
+    assert run.returncode == 0, run.stderr
+    times = json.loads(run.stdout.splitlines()[-1])
+    later = sorted(times[1:])[len(times[1:]) // 2]
+    assert times[0] <= 3 * later + 0.05, times

@@ -300,8 +300,8 @@ def test_bootstrapped_demonstrations_record_the_model_and_refuse_a_different_one
 def test_bootstrapped_runs_plan_with_the_learned_mixture(tmp_path, monkeypatch):
     """The learned spec reaches the planner: its sampler is a λ-mixture, seeded per run."""
     pytest.importorskip("torch")
-    from planners.samplers import MixtureSampler
     from lsd import demonstrations as demo
+    from planners.samplers import MixtureSampler
 
     seen = []
     real = demo._run_sampler

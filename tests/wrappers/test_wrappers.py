@@ -5,8 +5,8 @@ from gymnasium.utils.env_checker import check_env
 
 import lsd_envs  # noqa: F401
 from planners.errors import InvalidInput, ModelFileError
-from wrappers.learning.cvae import CVAE
 from wrappers.learned_sampling import LearnedSampling
+from wrappers.learning.cvae import CVAE
 from wrappers.learning.model_io import save_model
 from wrappers.planning_stats import PlanningStats
 from wrappers.run_planner import plan

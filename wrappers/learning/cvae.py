@@ -55,7 +55,8 @@ Example:
 from __future__ import annotations
 
 import math
-from typing import Any, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -180,7 +181,7 @@ class CVAE(nn.Module):
         }
 
     @classmethod
-    def from_config(cls, config: dict) -> "CVAE":
+    def from_config(cls, config: dict) -> CVAE:
         """Build an (untrained) model from :meth:`get_config`'s dictionary."""
         if not isinstance(config, dict):
             raise InvalidInput("config", "a dict of CVAE constructor arguments", config)

@@ -58,12 +58,12 @@ CONFIG_FILE = "config.json"
 _REQUIRED = ("format", "format_version", "architecture", "tensors")
 
 
-def tensors_to_bytes(tensors: dict[str, "torch.Tensor"]) -> bytes:
+def tensors_to_bytes(tensors: dict[str, torch.Tensor]) -> bytes:
     """safetensors bytes of contiguous CPU copies of ``tensors``."""
     return _st_save({k: v.detach().cpu().contiguous() for k, v in tensors.items()})
 
 
-def tensors_from_bytes(data: bytes, path: str | os.PathLike) -> dict[str, "torch.Tensor"]:
+def tensors_from_bytes(data: bytes, path: str | os.PathLike) -> dict[str, torch.Tensor]:
     """Parse safetensors bytes; any failure is a :class:`ModelFileError` naming ``path``."""
     try:
         return _st_load(data)
@@ -192,7 +192,7 @@ def load_model(directory: str | os.PathLike, device: str = "cpu") -> tuple[CVAE,
     return model, config
 
 
-def load_state(model: "torch.nn.Module", tensors: dict[str, "torch.Tensor"], path: str | os.PathLike) -> None:
+def load_state(model: torch.nn.Module, tensors: dict[str, torch.Tensor], path: str | os.PathLike) -> None:
     """Copy ``tensors`` into ``model`` after checking names, shapes and values.
 
     Raises:

@@ -52,9 +52,6 @@ from tqdm.auto import tqdm
 
 from planners.core.validation import positive, positive_int
 from planners.errors import InvalidInput, MissingDependency
-from wrappers.learning.cvae import CVAE
-from wrappers.learning.layers import int_tuple
-from wrappers.learning.loss import DEFAULT_BETA, negative_elbo, objective
 from wrappers.learning.checkpoints import (
     CHECKPOINT_FILE,
     CHECKPOINT_VERSION,
@@ -62,6 +59,9 @@ from wrappers.learning.checkpoints import (
     restore_checkpoint,
     write_checkpoint,
 )
+from wrappers.learning.cvae import CVAE
+from wrappers.learning.layers import int_tuple
+from wrappers.learning.loss import DEFAULT_BETA, negative_elbo, objective
 from wrappers.learning.model_io import save_model
 
 __all__ = ["TrainConfig", "TrainResult", "train_cvae", "CHECKPOINT_FILE", "CHECKPOINT_VERSION"]
@@ -175,7 +175,7 @@ class TrainConfig:
         return {k: list(v) if isinstance(v, tuple) else v for k, v in out.items()}
 
     @classmethod
-    def from_dict(cls, data: dict) -> "TrainConfig":
+    def from_dict(cls, data: dict) -> TrainConfig:
         """Inverse of :meth:`to_dict`; unknown keys are an error."""
         names = {f.name for f in dataclasses.fields(cls)}
         unknown = sorted(set(data) - names)
