@@ -20,8 +20,11 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_bvp
 from scipy.optimize import minimize_scalar
 
+import planners.core.double_integrator as di_module
 from planners.core.double_integrator import DoubleIntegrator, reverse_states
 from planners.errors import InvalidInput
+from planners.fmt import FMTStar
+from planners.prm import PRMStar
 
 
 def random_states(rng, n, k):
@@ -327,9 +330,7 @@ def test_neighbor_graph_equals_brute_force(k, weights, n):
 
 
 def test_neighbor_graph_in_blocks_equals_brute_force(monkeypatch):
-    import planners.core.double_integrator as module
-
-    monkeypatch.setattr(module, "_BLOCK_PAIRS", 2000)  # 200 states: blocks of 10 sources
+    monkeypatch.setattr(di_module, "_BLOCK_PAIRS", 2000)  # 200 states: blocks of 10 sources
     rng = np.random.default_rng(17)
     di = DoubleIntegrator(3)
     x = random_states(rng, 200, 3)
@@ -407,9 +408,6 @@ def test_percentile_radius():
 
 
 def test_theory_radius_scaling():
-    from planners.fmt import FMTStar
-    from planners.prm import PRMStar
-
     di = DoubleIntegrator(2)
 
     def radius(model, n, planner=FMTStar):

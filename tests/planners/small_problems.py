@@ -2,7 +2,15 @@
 
 import numpy as np
 
-from planners.core import box_world_problem
+from planners.core import (
+    BoxGoal,
+    BoxObstacles,
+    BoxStateSpace,
+    ConservativeMotionValidator,
+    PlanningProblem,
+    box_world_problem,
+)
+from planners.core.double_integrator import DoubleIntegrator
 from planners.errors import InvalidInput
 
 UNIT = ([0.0, 0.0], [1.0, 1.0])
@@ -46,10 +54,6 @@ class RecordingSampler:
 
 def double_integrator_problem(k=2):
     """A planar (k = 2) double integrator among two boxes, from rest to rest."""
-    from planners.core import BoxObstacles, BoxStateSpace, ConservativeMotionValidator, PlanningProblem
-    from planners.core.double_integrator import DoubleIntegrator
-    from planners.core.goal import BoxGoal
-
     lo = np.array([[0.3, 0.0], [0.6, 0.5]])[:, :k]
     hi = np.array([[0.4, 0.6], [0.7, 1.0]])[:, :k]
     space = BoxStateSpace([0.0] * k + [-1.0] * k, [1.0] * k + [1.0] * k)

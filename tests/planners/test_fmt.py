@@ -6,6 +6,7 @@ from planners.conformance import check_result
 from planners.errors import InvalidInput
 from planners.fmt import FMTStar
 from planners.result import Status
+from planners.samplers.base import Sampler
 
 
 def test_near_optimal_on_the_wall(wall_problem, wall_optimum):
@@ -95,8 +96,6 @@ def _reference_fmt(problem, states, radius):
 @pytest.mark.parametrize("seed", range(6))
 def test_the_heap_search_matches_a_plain_scan_of_the_paper_algorithm(seed):
     """The kernel's per-node candidate heaps must find the same tree cost as the textbook scan."""
-    from planners.samplers.base import Sampler
-
     problem = random_box_world(2, 100 + seed).to_problem()
     states = FMTStar(problem, seed=seed).solve(n_samples=250).info["nodes"]
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from lsd_envs.worlds import random_box_world
-from planners.conformance import check_result
+from planners.conformance import check_result, independent_path_check
 from planners.prm import PRMStar
 from planners.result import Status
 
@@ -36,8 +36,6 @@ def test_shortest_path_equals_brute_force_dijkstra():
     goal = problem.goal.contains(nodes)
     assert r.success and r.cost == pytest.approx(dist[goal].min(), rel=1e-9)
     # every graph edge marked free really is free (independent dense check)
-    from planners.conformance import independent_path_check
-
     for a, b in list(zip(src, dst))[:200]:
         assert independent_path_check(problem, nodes[[a, b]])
 

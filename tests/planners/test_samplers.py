@@ -78,9 +78,6 @@ def test_planners_accept_any_sampler(corridor):
 
 def test_the_radius_counts_only_the_uniform_share_of_a_mixture(wall_problem):
     """Paper, Sec. IV: the guarantees hold with n read as (1 − λ)N, the uniform samples."""
-    from planners.fmt import FMTStar
-    from planners.samplers import MixtureSampler, UniformSampler
-
     uni = UniformSampler(wall_problem, rng=0)
     uni.sample(30)
     assert uni.coverage_samples == 30
