@@ -45,8 +45,9 @@ every run finds.
 
 **Bootstrapped demonstrations.** ``sampler="learned:0.5"`` with ``model=DIR``
 (``lsd generate --sampler learned:0.5 --model DIR``) plans every run with an
-earlier model's λ-mixture instead of uniform samples, run ``r``'s learned and
-uniform parts seeded from ``demonstration_run_seed(seed, r)`` as ``lsd evaluate`` seeds its runs. The
+earlier model's λ-mixture instead of uniform samples, built by
+:func:`wrappers.samplers.make_sampler` with run ``r``'s seed
+``demonstration_run_seed(seed, r)`` (as ``lsd evaluate`` builds its samplers). The
 uniform share keeps FMT*'s guarantees, and where uniform sampling at a
 affordable N leaves solutions far from optimal (the double integrator's) the
 mixture's are much cheaper at equal N, so a model trained on them is sharper:
