@@ -291,7 +291,7 @@ def load_dataset(directory, *, verify: bool = True, allow_partial: bool = False)
         c = manifest.get("counts", {})
         raise DatasetError(f"{directory}: expected a complete dataset, got {c.get('shards_done')} of "
                            f"{c.get('shards_total')} shards (rerun the same `lsd generate` to finish it, "
-                           "or pass allow_partial=True)")
+                           "or train on a complete one)")
     d, y_dim = manifest["x_dim"], manifest["y_dim"]
     parts = {k: [] for k in ("x", "y", "problem", "cost", "phase")}
     for entry in sorted(manifest["shards"], key=lambda s: s["index"]):

@@ -18,13 +18,12 @@ Example:
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import gymnasium as gym
 import numpy as np
 from matplotlib.figure import Figure
 
 from lsd.evaluate import EvalConfig, run_evaluation
+from lsd.outputs import check_output_dir
 from lsd.results import summary_markdown
 from lsd.shipped import SHIPPED, shipped_model_dir
 from lsd_envs.render import draw_problem
@@ -50,8 +49,8 @@ def run_demo(out, *, models=None, names=tuple(SHIPPED), problems: int = 20,
         workers: worker processes.
         progress: show progress bars.
     """
+    out = check_output_dir(out, "out")
     dirs = {name: shipped_model_dir(name, models) for name in names}
-    out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     sections = []
     for name, model_dir in dirs.items():

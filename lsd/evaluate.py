@@ -34,13 +34,14 @@ import numpy as np
 
 from lsd.directory_lock import DirectoryLock
 from lsd.jobs import JobInterrupted, JobRunner
+from lsd.outputs import check_output_dir
 from lsd.plots import plot_convergence
 from lsd.results import add_normalized_cost, read_results, summary_markdown, write_results
 from lsd.seeding import evaluation_run_seed
 from lsd_envs.registration import ENVS, make_env
 from lsd_envs.worlds.problem_io import write_json_atomic
 from planners.core.validation import positive_int
-from planners.errors import InvalidInput, ProblemFileError
+from planners.errors import DatasetError, InvalidInput, ProblemFileError
 from planners.registry import PLANNERS, planner_class
 from wrappers.samplers import SamplerSpec, cached_model, check_model_dir, make_sampler, set_decoder_threads
 
@@ -109,6 +110,7 @@ class EvalConfig:
             raise InvalidInput("time_limit", "a positive number of seconds", self.time_limit)
         if not isinstance(self.env_kwargs, dict):
             raise InvalidInput("env_kwargs", "a dict of keyword arguments", self.env_kwargs)
+        check_output_dir(self.out, "out")
 
     def sampler_specs(self) -> list[SamplerSpec]:
         """The parsed :attr:`samplers`."""
@@ -178,6 +180,22 @@ def _part(parts: Path, index: int) -> Path:
     return parts / f"{index:06d}.csv"
 
 
+def _part_done(parts: Path, index: int) -> bool:
+    """Whether problem ``index`` is finished: its part file exists and is not empty (an empty one is redone)."""
+    path = _part(parts, index)
+    if path.is_file() and path.stat().st_size == 0:
+        path.unlink()
+    return path.is_file()
+
+
+def _read_record(path: Path):
+    try:
+        return json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise DatasetError(f"{path}: expected the JSON record of an earlier evaluation, got {type(err).__name__}: "
+                           f"{err} (delete it, or pass --overwrite to start again)") from None
+
+
 def run_evaluation(config: EvalConfig, progress: bool = True, overwrite: bool = False) -> list[dict]:
     """Run (or resume) an evaluation; writes ``results.csv``, ``summary.md`` and plots to ``config.out``.
 
@@ -187,9 +205,7 @@ def run_evaluation(config: EvalConfig, progress: bool = True, overwrite: bool = 
         JobInterrupted: SIGINT or SIGTERM; the message says what was kept.
     """
     specs = config.sampler_specs()
-    out = Path(config.out)
-    if out.exists() and not out.is_dir():
-        raise InvalidInput("out", "a folder", str(out))
+    out = check_output_dir(config.out, "out")
     parts = out / "parts"
     parts.mkdir(parents=True, exist_ok=True)
     with DirectoryLock(out, "lsd evaluate"):
@@ -200,7 +216,7 @@ def _evaluate(config: EvalConfig, specs, out: Path, parts: Path, progress: bool,
     record = config.record()
     cfg_path = out / "eval_config.json"
     if cfg_path.exists() and not overwrite:
-        previous = json.loads(cfg_path.read_text())
+        previous = _read_record(cfg_path)
         if previous != json.loads(json.dumps(record)):
             raise InvalidInput("out", f"a fresh directory or one holding the same evaluation (see {cfg_path}; "
                                "pass --overwrite to start again)", str(out))
@@ -216,7 +232,7 @@ def _evaluate(config: EvalConfig, specs, out: Path, parts: Path, progress: bool,
               "budgets": [int(b) for b in config.budgets], "planner": config.planner, "model": config.model,
               "time_limit": config.time_limit, "env_kwargs": config.env_kwargs,
               "problem_json": problems[i] if problems is not None else None}
-             for i in range(count) if not _part(parts, i).exists()]
+             for i in range(count) if not _part_done(parts, i)]
     runner = JobRunner(workers=config.workers, progress=progress, desc=f"evaluate {config.env_id}",
                        start_method="spawn", initializer=set_decoder_threads, initargs=(config.torch_threads,))
     try:
@@ -224,12 +240,15 @@ def _evaluate(config: EvalConfig, specs, out: Path, parts: Path, progress: bool,
             for task, rows in zip(tasks, results):
                 write_results(_part(parts, task["index"]), rows)
     except JobInterrupted as stop:
-        kept = sum(_part(parts, i).exists() for i in range(count))
+        kept = sum(_part(parts, i).is_file() for i in range(count))
         stop.detail = f"kept {kept} of {count} problems in {parts}; run the same command again to resume"
         raise
     rows = []
     for i in range(count):
-        rows.extend(read_results(_part(parts, i)))
+        try:
+            rows.extend(read_results(_part(parts, i)))
+        except DatasetError as err:
+            raise DatasetError(f"{err}; delete it and run the same command again to recompute that problem") from None
     add_normalized_cost(rows)
     write_results(out / "results.csv", rows)
     (out / "summary.md").write_text(summary_markdown(rows, config))

@@ -55,6 +55,7 @@ from lsd.dataset_format import (
 from lsd.demonstrations import DEFAULT_RUNS, DEFAULT_SAMPLES, DEFAULT_STATES, solve_demonstration
 from lsd.directory_lock import DirectoryLock
 from lsd.jobs import JobInterrupted, JobRunner
+from lsd.outputs import check_output_dir
 from lsd_envs.registration import ENVS, make_env
 from planners.core.validation import positive_int
 from planners.errors import DatasetError, InvalidInput
@@ -147,9 +148,7 @@ class GenerateConfig:
             raise InvalidInput("model", f"a model folder (sampler {spec.text!r} is learned)", None)
         if self.model is not None:
             self.model = str(self.model)
-        out = Path(self.out)
-        if out.exists() and not out.is_dir():
-            raise InvalidInput("out", "a folder", str(out))
+        check_output_dir(self.out, "out")
 
     def settings(self, model_sha256: str | None) -> dict:
         """The settings that define the dataset's content (the manifest's ``settings``)."""

@@ -60,12 +60,17 @@ def plot_convergence(rows: list[dict], out=None, title: str | None = None) -> Fi
             ax.fill_between(x, np.clip(d["succ"] - d["succ_se"], 0, 1), np.clip(d["succ"] + d["succ_se"], 0, 1),
                             color=color, alpha=0.15)
             ax = axes[1, col]
-            ax.plot(x, d["cost"], "-o", ms=3, color=color, label=s)
-            ax.fill_between(x, d["cost_lo"], d["cost_hi"], color=color, alpha=0.15)
+            if np.isfinite(d["cost"]).any():
+                ax.plot(x, d["cost"], "-o", ms=3, color=color, label=s)
+                ax.fill_between(x, d["cost_lo"], d["cost_hi"], color=color, alpha=0.15)
     for col, label in ((0, "number of samples"), (1, "median planning time (s)")):
         for row in (0, 1):
-            axes[row, col].set_xscale("log")
-            axes[row, col].grid(alpha=0.3)
+            ax = axes[row, col]
+            if ax.has_data():
+                ax.set_xscale("log")
+            else:  # nothing solved: say so instead of an empty log axis (which matplotlib cannot scale)
+                ax.text(0.5, 0.5, "no run solved a problem", ha="center", va="center", transform=ax.transAxes)
+            ax.grid(alpha=0.3)
         axes[1, col].set_xlabel(label)
     axes[0, 0].set_ylabel("success rate")
     axes[1, 0].set_ylabel("normalized cost (solved)")

@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from planners.core.files import atomic_write_bytes
+from planners.errors import DatasetError
 
 __all__ = ["COLUMNS", "add_normalized_cost", "read_results", "summarize", "summary_markdown", "write_results"]
 
@@ -53,9 +54,23 @@ def _parse_value(key: str, value: str):
 
 
 def read_results(path) -> list[dict]:
-    """Rows of a results CSV (typed)."""
-    with open(path, newline="") as fh:
-        return [{k: _parse_value(k, v) for k, v in row.items()} for row in csv.DictReader(fh)]
+    """Rows of a results CSV (typed).
+
+    Raises:
+        DatasetError: the file is unreadable, lacks the columns, or holds a value of the wrong type.
+    """
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            reader = csv.DictReader(fh)
+            missing = [c for c in COLUMNS[:7] if c not in (reader.fieldnames or [])]
+            if missing:
+                raise DatasetError(f"{path}: expected a results CSV with the columns {COLUMNS[:7]}, got the header "
+                                   f"{reader.fieldnames}")
+            return [{k: _parse_value(k, v) for k, v in row.items()} for row in reader]
+    except (OSError, UnicodeDecodeError, ValueError, TypeError, csv.Error) as err:
+        if isinstance(err, DatasetError):
+            raise
+        raise DatasetError(f"{path}: expected a readable results CSV, got {type(err).__name__}: {err}") from None
 
 
 def add_normalized_cost(rows: list[dict]) -> list[dict]:

@@ -26,13 +26,14 @@ Example:
 
 from __future__ import annotations
 
+import math
 import os
-from pathlib import Path
 
 import numpy as np
 
 from lsd.dataset_format import load_dataset
 from lsd.directory_lock import DirectoryLock
+from lsd.outputs import check_output_dir
 from lsd_envs.registration import make_env
 from lsd_envs.worlds.problem_io import write_json_atomic
 from planners.core.validation import positive_int
@@ -90,6 +91,7 @@ def train_model(env_id: str, data, out, *, dependent: int = 1, recon_weights="au
         DatasetError: a dataset for another env, of another condition size, or too small.
         InvalidInput: a bad setting.
     """
+    out = check_output_dir(out, "out")
     env = make_env(env_id)
     env.reset(seed=0)
     x, y, meta = load_dataset(data)
@@ -120,17 +122,15 @@ def train_model(env_id: str, data, out, *, dependent: int = 1, recon_weights="au
             raise InvalidInput("grid_cnn", "an env whose conditioning ends with an occupancy grid", env_id)
         grid_shape = tuple(np.asarray(occ).shape)
     config = TrainConfig(recon_weights=recon_weights, grid_shape=grid_shape, **train_settings)
-    out = Path(out)
-    if out.exists() and not out.is_dir():
-        raise InvalidInput("out", "a folder", str(out))
     (out / "checkpoints").mkdir(parents=True, exist_ok=True)
     metadata = {"env_id": env_id, "data_manifest_hash": meta["dataset_sha256"], "data_dir": os.fspath(data),
                 "dependent": dependent, "rows": int(x.shape[0])}
     with DirectoryLock(out / "checkpoints", "lsd train"):
         result = train_cvae(x, y, config, out_dir=out / "checkpoints", progress=progress, metadata=metadata)
+        final = {k: (v if math.isfinite(v) else None) for k, v in (result.final or {}).items()}
         metadata["training"] = {"wall_time_s": result.wall_time, "steps": config.steps, "steps_run": result.steps_run,
-                                "steps_per_second": result.steps_per_second, "final": result.final}
+                                "steps_per_second": result.steps_per_second, "final": final}
         save_model(result.model, out, metadata)
-        write_json_atomic(out / "training.json", {"config": config.to_dict(), "final": result.final,
+        write_json_atomic(out / "training.json", {"config": config.to_dict(), "final": final,
                                                   "wall_time_s": result.wall_time, "history": result.history})
     return result

@@ -17,8 +17,12 @@ Example:
 
 from __future__ import annotations
 
+import inspect
+
 import gymnasium as gym
-from gymnasium.envs.registration import WrapperSpec
+from gymnasium.envs.registration import WrapperSpec, load_env_creator
+
+from planners.errors import InvalidInput
 
 #: id -> (entry point, kwargs, max_episode_steps, one-line description)
 ENVS: dict[str, tuple[str, dict, int, str]] = {
@@ -58,15 +62,30 @@ def describe_envs() -> list[tuple[str, str]]:
     return [(env_id, spec[3]) for env_id, spec in ENVS.items()]
 
 
+#: keyword arguments ``gymnasium.make`` takes itself (beyond the env's own)
+_MAKE_KWARGS = ("max_episode_steps", "autoreset", "apply_api_compatibility", "disable_env_checker")
+
+
 def make_env(env_id: str, **kwargs) -> gym.Env:
-    """``gymnasium.make`` for an lsd id, with a clear error for an unknown one.
+    """``gymnasium.make`` for an lsd id, with clear errors for an unknown id or keyword argument.
 
     Raises:
-        InvalidInput: ``env_id`` is not an lsd id (the message lists them).
-    """
-    from planners.errors import InvalidInput
+        InvalidInput: ``env_id`` is not an lsd id (the message lists them), or a keyword
+            argument the env does not take (the message lists those it does).
 
+    Example:
+        >>> from lsd_envs.registration import make_env
+        >>> make_env("lsd/Geometric2D-v0", n_obstacles=3).unwrapped.n_obstacles
+        3
+    """
     if env_id not in ENVS:
         raise InvalidInput("env_id", f"one of {sorted(ENVS)}", env_id)
     register_envs()
+    creator = load_env_creator(ENVS[env_id][0])
+    params = inspect.signature(creator).parameters
+    takes_any = any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params.values())
+    unknown = sorted(k for k in kwargs if k not in params and k not in _MAKE_KWARGS)
+    if unknown and not takes_any:
+        known = [k for k, p in params.items() if p.kind is not inspect.Parameter.VAR_POSITIONAL]
+        raise InvalidInput("env_kwargs", f"keyword arguments of {env_id} ({', '.join(known)})", unknown)
     return gym.make(env_id, **kwargs)

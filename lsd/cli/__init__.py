@@ -71,6 +71,11 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     except BrokenPipeError:  # e.g. `lsd plan ... --json | head`
         return 0
+    except OSError as err:  # a full disk, a folder made read-only while the job ran, ...
+        where = f"{err.filename}: " if err.filename else ""
+        print(f"lsd {args.command}: error: {where}{err.strerror or err} (finished parts are kept; "
+              "fix it and run the same command again)", file=sys.stderr)
+        return 2
     except JobInterrupted as stop:
         print(f"lsd {args.command}: {stop.message}", file=sys.stderr)
         return stop.exit_status

@@ -6,15 +6,18 @@ import json
 
 from planners.errors import InvalidInput
 
+#: seeds are integers in [0, 2**63): what every random generator used here takes
+MAX_SEED = 2**63 - 1
+
 
 def seed_arg(value: str, flag: str = "--seed") -> int:
-    """A non-negative integer seed from a command-line string."""
+    """A seed in [0, 2**63) from a command-line string."""
     try:
         seed = int(value)
     except ValueError:
         raise InvalidInput(flag, "a non-negative integer", value) from None
-    if seed < 0:
-        raise InvalidInput(flag, "a non-negative integer", value)
+    if not 0 <= seed <= MAX_SEED:
+        raise InvalidInput(flag, "an integer in [0, 2**63)", value)
     return seed
 
 

@@ -8,6 +8,7 @@ import json
 import numpy as np
 
 from lsd.cli.common import seed_arg
+from lsd.outputs import check_output_file
 from lsd_envs.render import save_problem_plot
 from lsd_envs.worlds.problem_io import load_planning_problem
 from planners.errors import InvalidInput
@@ -32,6 +33,7 @@ def run(args) -> int:
     seed = seed_arg(str(args.seed))
     if args.samples < 1:
         raise InvalidInput("--samples", "an integer >= 1", args.samples)
+    plot = check_output_file(args.plot, "--plot", plot=True) if args.plot else None
     problem = load_planning_problem(args.problem)
     cls = planner_class(args.planner)
     spec = SamplerSpec.parse(args.sampler)
@@ -47,7 +49,7 @@ def run(args) -> int:
             child = np.flatnonzero(np.asarray(parent) >= 0)
             tree = np.stack([nodes[parent[child]], nodes[child]], axis=1)
         title = f"{args.planner} N={args.samples}: " + (f"cost {result.cost:.3f}" if result.success else result.status.value)
-        save_problem_plot(problem, args.plot, samples=nodes, path=result.path, tree=tree, title=title)
+        save_problem_plot(problem, plot, samples=nodes, path=result.path, tree=tree, title=title)
     if args.json:
         print(json.dumps(result.to_dict()))
     else:

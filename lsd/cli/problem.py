@@ -7,6 +7,7 @@ import json
 import sys
 
 from lsd.cli.common import seed_arg
+from lsd.outputs import check_output_file
 from lsd_envs.registration import make_env
 from lsd_envs.worlds.problem_io import write_json_atomic
 
@@ -21,6 +22,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args) -> int:
     seed = seed_arg(str(args.seed))
+    out = None if args.out == "-" else check_output_file(args.out, "--out")
     env = make_env(args.env)
     env.reset(seed=seed)
     data = env.unwrapped.problem_dict()
@@ -28,5 +30,5 @@ def run(args) -> int:
         json.dump(data, sys.stdout)
         sys.stdout.write("\n")
     else:
-        write_json_atomic(args.out, data)
+        write_json_atomic(out, data)
     return 0

@@ -57,11 +57,11 @@ Example:
 
 from __future__ import annotations
 
-import math
 from typing import Any, ClassVar
 
 import numpy as np
 
+from lsd_envs.worlds.json_numbers import MAX_MAGNITUDE, is_json_number, json_numbers
 from planners.core.boxes import BoxObstacles
 from planners.core.double_integrator import DoubleIntegrator
 from planners.core.goal import BoxGoal
@@ -188,21 +188,25 @@ COMMON_KEYS = ("system", "world", "dim", "position_dims", "bounds", "boxes", "st
 def json_number(data: dict, key: str, path, default=None) -> float:
     """``data[key]`` (or ``default``) as a finite number > 0, else :class:`ProblemFileError` naming ``key``."""
     value = data.get(key, default)
-    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) or value <= 0:
+    if not is_json_number(value) or value <= 0:
         raise ProblemFileError(key, "a finite number > 0", value, path)
+    if value > MAX_MAGNITUDE:
+        raise ProblemFileError(key, f"a number of at most {MAX_MAGNITUDE:g}", value, path)
     return float(value)
 
 
 def json_array(value, shape: tuple, key: str, path) -> np.ndarray:
     """``value`` as finite float64 numbers of ``shape``, else :class:`ProblemFileError` naming ``key``."""
     try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise ProblemFileError(key, f"numbers of shape {shape}", value, path) from None
+        arr = json_numbers(value)
+    except TypeError:
+        raise ProblemFileError(key, f"numbers of shape {list(shape)}", value, path) from None
+    except ValueError:
+        raise ProblemFileError(key, "finite numbers", value, path) from None
     if arr.shape != shape:
         raise ProblemFileError(key, f"numbers of shape {list(shape)}", value, path)
-    if not np.all(np.isfinite(arr)):
-        raise ProblemFileError(key, "finite numbers", value, path)
+    if np.any(np.abs(arr) > MAX_MAGNITUDE):
+        raise ProblemFileError(key, f"numbers of magnitude at most {MAX_MAGNITUDE:g}", value, path)
     return arr
 
 

@@ -22,7 +22,6 @@ Example:
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 from typing import Any
 
@@ -31,6 +30,7 @@ import numpy as np
 from lsd_envs.worlds.box_world import BoxWorldSpec
 from lsd_envs.worlds.double_integrator import SYSTEM as DOUBLE_INTEGRATOR
 from lsd_envs.worlds.double_integrator import DoubleIntegratorWorld
+from lsd_envs.worlds.json_numbers import MAX_MAGNITUDE, MIN_WIDTH, is_json_number, json_numbers
 from lsd_envs.worlds.maze import MazeSpec
 from lsd_envs.worlds.narrow_passage import NarrowPassageSpec
 from planners.core.files import write_json_atomic  # noqa: F401  (re-exported)
@@ -48,13 +48,15 @@ DOUBLE_INTEGRATOR_WORLDS: dict[str, type[DoubleIntegratorWorld]] = {
 def _vector(data: dict, key: str, dim: int, path) -> np.ndarray:
     value = data[key]
     try:
-        arr = np.asarray(value, dtype=np.float64)
-    except (TypeError, ValueError):
+        arr = json_numbers(value)
+    except TypeError:
         raise ProblemFileError(key, f"a list of {dim} numbers", value, path) from None
+    except ValueError:
+        raise ProblemFileError(key, "finite numbers", value, path) from None
     if arr.shape != (dim,):
         raise ProblemFileError(key, f"a list of {dim} numbers", value, path)
-    if not np.all(np.isfinite(arr)):
-        raise ProblemFileError(key, "finite numbers", value, path)
+    if np.any(np.abs(arr) > MAX_MAGNITUDE):
+        raise ProblemFileError(key, f"numbers of magnitude at most {MAX_MAGNITUDE:g}", value, path)
     return arr
 
 
@@ -73,34 +75,40 @@ def problem_from_dict(data: Any, path: str | None = None) -> BoxWorldSpec:
     if isinstance(dim, bool) or not isinstance(dim, int) or dim < 1:
         raise ProblemFileError("dim", "an integer >= 1", dim, path)
     try:
-        bounds = np.asarray(data["bounds"], dtype=np.float64)
+        bounds = json_numbers(data["bounds"])
     except (TypeError, ValueError):
-        raise ProblemFileError("bounds", f"[[{dim} lows], [{dim} highs]]", data["bounds"], path) from None
-    if bounds.shape != (2, dim) or not np.all(np.isfinite(bounds)):
+        raise ProblemFileError("bounds", f"[[{dim} lows], [{dim} highs]] of finite numbers", data["bounds"],
+                               path) from None
+    if bounds.shape != (2, dim):
         raise ProblemFileError("bounds", f"[[{dim} lows], [{dim} highs]] of finite numbers", data["bounds"], path)
     if np.any(bounds[1] <= bounds[0]):
         raise ProblemFileError("bounds", "high > low in every coordinate", data["bounds"], path)
+    if np.any(np.abs(bounds) > MAX_MAGNITUDE) or np.any(bounds[1] - bounds[0] < MIN_WIDTH):
+        raise ProblemFileError("bounds", f"coordinates of magnitude at most {MAX_MAGNITUDE:g} and widths of at "
+                               f"least {MIN_WIDTH:g} (float64 squares them)", data["bounds"], path)
     raw_boxes = data["boxes"]
     if not isinstance(raw_boxes, list):
         raise ProblemFileError("boxes", "a list of [[lo...], [hi...]] pairs", raw_boxes, path)
     boxes = np.zeros((len(raw_boxes), 2, dim))
     for i, box in enumerate(raw_boxes):
         try:
-            arr = np.asarray(box, dtype=np.float64)
-        except (TypeError, ValueError):
+            arr = json_numbers(box)
+        except TypeError:
             raise ProblemFileError(f"boxes[{i}]", f"[[{dim} numbers], [{dim} numbers]]", box, path) from None
+        except ValueError:
+            raise ProblemFileError(f"boxes[{i}]", "finite numbers", box, path) from None
         if arr.shape != (2, dim):
             raise ProblemFileError(f"boxes[{i}]", f"[[{dim} numbers], [{dim} numbers]] (dimension {dim})", box, path)
-        if not np.all(np.isfinite(arr)):
-            raise ProblemFileError(f"boxes[{i}]", "finite numbers", box, path)
         if np.any(arr[1] < arr[0]):
             raise ProblemFileError(f"boxes[{i}]", "hi >= lo in every coordinate", box, path)
         boxes[i] = arr
     start = _vector(data, "start", dim, path)
     goal = _vector(data, "goal", dim, path)
     radius = data["goal_radius"]
-    if isinstance(radius, bool) or not isinstance(radius, (int, float)) or not math.isfinite(radius) or radius <= 0:
+    if not is_json_number(radius) or radius <= 0:
         raise ProblemFileError("goal_radius", "a finite number > 0", radius, path)
+    if radius > MAX_MAGNITUDE:
+        raise ProblemFileError("goal_radius", f"a number of at most {MAX_MAGNITUDE:g}", radius, path)
     extra = {k: v for k, v in data.items() if k not in REQUIRED}
     return BoxWorldSpec(bounds[0], bounds[1], boxes, start, goal, float(radius), extra)
 
@@ -123,9 +131,12 @@ def read_json_file(path) -> Any:
     """The JSON value of a file; an unreadable file or bad JSON raises :class:`ProblemFileError` naming it."""
     path = str(path)
     try:
-        text = Path(path).read_text()
+        text = Path(path).read_text(encoding="utf-8")
     except OSError as err:
         raise ProblemFileError("file", "a readable JSON file", f"{type(err).__name__}: {err.strerror}", path) from None
+    except UnicodeDecodeError as err:
+        raise ProblemFileError("file", "UTF-8 text", f"byte {err.object[err.start]:#04x} at offset {err.start}",
+                               path) from None
     try:
         data = json.loads(text)
     except json.JSONDecodeError as err:

@@ -21,10 +21,24 @@ import secrets
 from pathlib import Path
 from typing import Any
 
+from planners.errors import InvalidInput
+
 
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
-    """Write ``data`` to ``path`` atomically (creating the parent folder)."""
+    """Write ``data`` to ``path`` atomically (creating the parent folder).
+
+    A symlink is written through (its target is replaced, the link stays); a
+    folder, FIFO or device at ``path`` is refused, never replaced.
+
+    Raises:
+        InvalidInput: ``path`` is a folder or a special file.
+    """
     path = Path(path)
+    if path.is_symlink():
+        path = Path(os.path.realpath(path))
+    if path.exists() and not path.is_file():
+        kind = "a folder" if path.is_dir() else "a special file"
+        raise InvalidInput(str(path), "a regular file or a new path (never replaced: folders, FIFOs, devices)", kind)
     path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.parent / f".{path.name}.{os.getpid()}.{secrets.token_hex(4)}.tmp"
     fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666)

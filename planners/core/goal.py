@@ -70,8 +70,8 @@ class BallGoal(GoalRegion):
 
     def contains(self, states) -> np.ndarray:
         states = np.asarray(states, dtype=np.float64)
-        diff = states[:, self.dims] - self.center[self.dims]
-        return np.einsum("ij,ij->i", diff, diff) <= self.radius**2
+        diff = (states[:, self.dims] - self.center[self.dims]) / self.radius  # in radii: no overflow, no underflow
+        return np.einsum("ij,ij->i", diff, diff) <= 1.0
 
     def distance(self, states) -> np.ndarray:
         """Euclidean distance (in ``dims``) from each state to the ball, 0 inside."""

@@ -71,7 +71,7 @@ def read_checkpoint(out_dir: Path) -> tuple[dict, dict] | None:
     try:
         record = json.loads(path.read_text())
     except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise ModelFileError(f"{path}: unreadable checkpoint ({err}); delete it or pass resume=False") from None
+        raise ModelFileError(f"{path}: unreadable checkpoint ({err}); delete it to start afresh") from None
     required = ("format_version", "step", "tensors", "config", "data_sha256", "history", "sums",
                 "generator_state", "torch_rng_state", "optimizer_scalars")
     missing = [k for k in required if not isinstance(record, dict) or k not in record]

@@ -51,7 +51,7 @@ import torch
 from tqdm.auto import tqdm
 
 from planners.core.validation import positive, positive_int
-from planners.errors import InvalidInput, MissingDependency
+from planners.errors import InvalidInput, LsdError, MissingDependency
 from wrappers.learning.checkpoints import (
     CHECKPOINT_FILE,
     CHECKPOINT_VERSION,
@@ -64,7 +64,11 @@ from wrappers.learning.layers import int_tuple
 from wrappers.learning.loss import DEFAULT_BETA, negative_elbo, objective
 from wrappers.learning.model_io import save_model
 
-__all__ = ["TrainConfig", "TrainResult", "train_cvae", "CHECKPOINT_FILE", "CHECKPOINT_VERSION"]
+__all__ = ["TrainConfig", "TrainResult", "TrainingDiverged", "train_cvae", "CHECKPOINT_FILE", "CHECKPOINT_VERSION"]
+
+
+class TrainingDiverged(LsdError, ArithmeticError):
+    """The training loss became NaN or infinite."""
 
 #: Config fields that may change between an interrupted run and its resumption.
 _RESUMABLE_CHANGES = frozenset({"steps", "checkpoint_every", "log_every", "tensorboard_dir", "device", "num_threads"})
@@ -148,6 +152,8 @@ class TrainConfig:
             raise InvalidInput("dropout", "a probability in [0, 1)", self.dropout)
         self.dropout = dropout
         self.seed = positive_int(self.seed, "seed", minimum=0)
+        if self.seed >= 2**63:
+            raise InvalidInput("seed", "an integer in [0, 2**63) (torch's seed range)", self.seed)
         val = positive(self.val_fraction, "val_fraction", allow_zero=True)
         if val >= 1:
             raise InvalidInput("val_fraction", "a fraction in [0, 1)", self.val_fraction)
@@ -213,8 +219,8 @@ class TrainResult:
 
     @property
     def steps_per_second(self) -> float:
-        """Adam steps per second in this call (NaN when none were taken)."""
-        return self.steps_run / self.wall_time if self.steps_run and self.wall_time > 0 else float("nan")
+        """Adam steps per second in this call (0 when none were taken: a rerun of a finished run)."""
+        return self.steps_run / self.wall_time if self.steps_run and self.wall_time > 0 else 0.0
 
 
 def _as_data(value: Any, name: str) -> np.ndarray:
@@ -281,7 +287,7 @@ def _check_compatible(record: dict, config: TrainConfig, data_sha: str, path: Pa
         if saved.get(key) != value:
             raise InvalidInput(
                 f"config.{key}",
-                f"{saved.get(key)!r} as in the checkpoint {path} (or pass resume=False / another out_dir)",
+                f"{saved.get(key)!r} as in the checkpoint {path} (or delete that checkpoint folder to start afresh)",
                 value,
             )
     if record["data_sha256"] != data_sha:
@@ -405,7 +411,12 @@ def _train(x, y, config: TrainConfig, out_dir, progress: bool, resume: bool, met
             loss.backward()
             optimizer.step()
             step += 1
-            sums[0] += float(loss.detach())
+            value = float(loss.detach())
+            if not math.isfinite(value):
+                raise TrainingDiverged(f"training diverged: the loss became {value} at step {step} (lr {config.lr}, "
+                                       f"beta {config.beta}); lower the learning rate and start afresh (delete "
+                                       f"{out_path if out_path is not None else 'the checkpoint folder'})")
+            sums[0] += value
             sums[1] += float(recon.detach().mean())
             sums[2] += float(kl.detach().mean())
             sums[3] += 1
