@@ -27,8 +27,13 @@ from gymnasium import spaces
 
 from lsd_envs.render import render_problem_rgb
 from planners.core.problem import PlanningProblem
+from planners.core.rays import ray_directions, ray_distances
 from planners.core.validation import positive
 from planners.errors import InvalidInput
+
+#: values of the RL-ready options (the first of each is the default, what the planners' pipelines use)
+REWARD_TYPES = ("cost", "sparse", "dense")
+COLLISION_MODES = ("terminate", "stay")
 
 
 class PlanningEnv(gym.Env):
@@ -41,12 +46,33 @@ class PlanningEnv(gym.Env):
     ``metadata["render_fps"]`` is ``1 / dt``: one rendered frame per step (the class
     value is that of the default ``dt = 0.05``; an instance with another ``dt``
     carries its own).
+
+    RL-ready options (keyword arguments; the defaults are what planners and pinned
+    problems use, and leave observations, rewards and episodes as they were):
+
+    * ``reward_type``: ``"cost"`` (default: −step cost − collision_penalty·[collision]
+      + goal_bonus·[goal reached]); ``"sparse"`` (−1 per step until the goal region is
+      reached, 0 on reaching it, −collision_penalty more on a collision: the HER
+      convention); ``"dense"`` (sparse plus the potential-based shaping
+      ``shaping_gamma·Φ(s') − Φ(s)`` with ``Φ = −distance to the goal / (largest
+      distance of one step)``, so the optimal policy is sparse's (Ng et al. 1999,
+      exactly so when ``shaping_gamma`` is the learner's γ); ``info`` then carries
+      ``previous_achieved_goal`` so ``compute_reward`` stays vectorized for HER).
+    * ``collision``: ``"terminate"`` (default: a colliding step ends the episode, the
+      robot stays put) or ``"stay"`` (the robot stays where it was, state unchanged,
+      ``info["collision"]`` is true, the step is penalised and the episode goes on).
+    * ``rays``: ``0``/``False`` (default, no entry), ``True`` (the default count:
+      16 in 2-D, 26 in 3-D) or K: an observation entry ``rays`` (K,), the distance
+      from the robot's position to the nearest obstacle or bound along K fixed
+      directions (:func:`planners.core.rays.ray_directions`), exact ray–box
+      intersection (:func:`planners.core.rays.ray_distances`).
     """
 
     metadata = {"render_modes": ["rgb_array"], "render_fps": 20}
 
     def __init__(self, render_mode: str | None = None, *, dt: float = 0.05, grid_cells: int = 11,
-                 collision_penalty: float = 1.0, goal_bonus: float = 1.0):
+                 collision_penalty: float = 1.0, goal_bonus: float = 1.0, reward_type: str = "cost",
+                 collision: str = "terminate", rays: int | bool = 0, shaping_gamma: float = 1.0):
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise InvalidInput("render_mode", f"one of {self.metadata['render_modes']} or None", render_mode)
         self.render_mode = render_mode
@@ -56,6 +82,21 @@ class PlanningEnv(gym.Env):
         self.grid_cells = int(grid_cells)
         self.collision_penalty = float(collision_penalty)
         self.goal_bonus = float(goal_bonus)
+        if reward_type not in REWARD_TYPES:
+            raise InvalidInput("reward_type", f"one of {list(REWARD_TYPES)}", reward_type)
+        if collision not in COLLISION_MODES:
+            raise InvalidInput("collision", f"one of {list(COLLISION_MODES)}", collision)
+        if isinstance(rays, bool):
+            rays = -1 if rays else 0
+        if not isinstance(rays, (int, np.integer)) or rays < -1:
+            raise InvalidInput("rays", "False, True or a positive number of rays", rays)
+        if not (isinstance(shaping_gamma, (int, float)) and 0 < shaping_gamma <= 1):
+            raise InvalidInput("shaping_gamma", "a number in (0, 1]", shaping_gamma)
+        self.reward_type = reward_type
+        self.collision = collision
+        self.rays = int(rays)
+        self.shaping_gamma = float(shaping_gamma)
+        self.ray_directions: np.ndarray | None = None
         self.world: Any = None
         self.problem: PlanningProblem | None = None
         self.state: np.ndarray | None = None
@@ -71,6 +112,11 @@ class PlanningEnv(gym.Env):
             "start": spaces.Box(np.asarray(state_low, f32), np.asarray(state_high, f32), dtype=f32),
         }
         entries.update(self._extra_observation_spaces())
+        if self.rays:
+            k = self._position_dims()
+            self.ray_directions = ray_directions(k, None if self.rays < 0 else self.rays)
+            reach = float(np.linalg.norm(np.asarray(state_high, np.float64)[:k] - np.asarray(state_low, np.float64)[:k]))
+            entries["rays"] = spaces.Box(0.0, reach, (len(self.ray_directions),), dtype=f32)
         return spaces.Dict(entries)
 
     # --- hooks ---------------------------------------------------------------------------------
@@ -101,6 +147,33 @@ class PlanningEnv(gym.Env):
     def _step_cost(self, state: np.ndarray, nxt: np.ndarray, action: np.ndarray) -> float:
         """Cost of one step, ``info["step_length"]`` (default: the distance moved in goal space)."""
         return float(np.linalg.norm(self._achieved_goal(nxt) - self._achieved_goal(state)))
+
+    def _position_dims(self) -> int:
+        """Number of leading state coordinates that are the robot's position (default: all)."""
+        return self.state_dim
+
+    def _potential_scale(self) -> float:
+        """The largest goal-space distance of one step (the unit of the dense reward's potential)."""
+        return self.dt
+
+    def _success(self, state: np.ndarray) -> bool:
+        """Whether ``state`` reaches the goal (``info["is_success"]``; default: the problem's goal region)."""
+        return bool(self.problem.goal.contains_state(state))
+
+    def ray_distances(self, state: np.ndarray | None = None) -> np.ndarray:
+        """Distances (K,) from the position of ``state`` (default: the current one) along the fixed rays.
+
+        The nearest closed obstacle box or the position bounds' boundary, exactly; 0 inside a box.
+        """
+        if self.ray_directions is None:
+            raise InvalidInput("rays", "an env made with rays=True or rays=K", self.rays)
+        k = self._position_dims()
+        pos = (self.state if state is None else np.asarray(state, dtype=np.float64))[:k]
+        boxes = self.problem.boxes
+        lo = boxes.lo if boxes is not None else np.zeros((0, k))
+        hi = boxes.hi if boxes is not None else np.zeros((0, k))
+        return ray_distances(pos[None], self.ray_directions, lo, hi, self.problem.space.low[:k],
+                             self.problem.space.high[:k])[0]
 
     def _achieved_goal(self, state: np.ndarray) -> np.ndarray:
         """The part of the state the goal is about (default: all of it)."""
@@ -134,7 +207,7 @@ class PlanningEnv(gym.Env):
         self.state = self.problem.start.copy()
         self._path = [self.state.copy()]
         self._overlay = {}
-        return self._observation(), self._info(collision=False, step_length=0.0)
+        return self._observation(), self._info(collision=False, step_length=0.0, previous=self.state)
 
     def step(self, action):
         if self.problem is None:
@@ -152,23 +225,26 @@ class PlanningEnv(gym.Env):
             self._segment_free(self.state[None], nxt[None])[0])
         step_length = self._step_cost(self.state, nxt, act)
         collided = not seg_ok
+        previous = self.state
         if not collided:
             self.state = nxt
             self._path.append(nxt.copy())
-        reached = bool(self.problem.goal.contains_state(self.state))
-        info = self._info(collision=collided, step_length=step_length)
+        reached = self._success(self.state)
+        info = self._info(collision=collided, step_length=step_length, previous=previous)
         obs = self._observation()
         reward = float(self.compute_reward(obs["achieved_goal"], obs["desired_goal"], info))
-        return obs, reward, reached or collided, False, info
+        return obs, reward, reached or (collided and self.collision == "terminate"), False, info
 
     def _segment_free(self, a, b) -> np.ndarray:
         return self.problem.check_motions(a, b)
 
     def compute_reward(self, achieved_goal, desired_goal, info) -> np.ndarray | float:
-        """Reward −(path length added) − collision_penalty·[collision] + goal_bonus·[goal reached].
+        """The reward of ``reward_type``; by default −(path length added) − collision_penalty·[collision]
+        + goal_bonus·[goal reached].
 
         Vectorized for HER: ``achieved_goal`` and ``desired_goal`` of shape (g,) or (n, g);
-        ``info`` one dict or a sequence of dicts with ``step_length`` and ``collision``.
+        ``info`` one dict or a sequence of dicts with ``step_length`` and ``collision``
+        (and, for ``"dense"``, ``previous_achieved_goal``).
         """
         ag = np.asarray(achieved_goal, dtype=np.float64)
         dg = np.asarray(desired_goal, dtype=np.float64)
@@ -180,7 +256,16 @@ class PlanningEnv(gym.Env):
         length = np.array([float(i.get("step_length", 0.0)) for i in infos])
         collision = np.array([bool(i.get("collision", False)) for i in infos])
         reached = self._goal_reached(ag2, dg2)
-        reward = -length - self.collision_penalty * collision + self.goal_bonus * reached
+        if self.reward_type == "cost":
+            reward = -length - self.collision_penalty * collision + self.goal_bonus * reached
+        else:
+            reward = -(~reached).astype(np.float64) - self.collision_penalty * collision
+            if self.reward_type == "dense":
+                prev = np.array([np.asarray(i["previous_achieved_goal"], dtype=np.float64) for i in infos])
+                scale = self._potential_scale()
+                phi_next = -np.linalg.norm(ag2 - dg2, axis=-1) / scale
+                phi = -np.linalg.norm(prev.reshape(ag2.shape) - dg2, axis=-1) / scale
+                reward = reward + self.shaping_gamma * phi_next - phi
         return float(reward[0]) if single else reward
 
     def _observation(self) -> dict[str, np.ndarray]:
@@ -192,11 +277,16 @@ class PlanningEnv(gym.Env):
             "start": self.problem.start.astype(f32),
         }
         obs.update({k: np.array(v, dtype=f32) for k, v in self._extra_observation().items()})
+        if self.ray_directions is not None:
+            obs["rays"] = self.ray_distances().astype(f32)
         return obs
 
-    def _info(self, collision: bool, step_length: float) -> dict:
-        reached = bool(self.problem.goal.contains_state(self.state))
-        return {"is_success": reached, "collision": bool(collision), "step_length": float(step_length)}
+    def _info(self, collision: bool, step_length: float, previous: np.ndarray | None = None) -> dict:
+        info = {"is_success": self._success(self.state), "collision": bool(collision),
+                "step_length": float(step_length)}
+        if self.reward_type == "dense":
+            info["previous_achieved_goal"] = self._achieved_goal(previous).astype(np.float32)
+        return info
 
     # --- rendering -----------------------------------------------------------------------------
     def set_render_overlay(self, samples=None, path=None, tree=None) -> None:

@@ -38,6 +38,9 @@ from planners.core.problem import PlanningProblem
 from planners.core.validation import positive
 from planners.errors import InvalidInput
 
+#: values of the ``goal`` option (the first is the default)
+GOAL_MODES = ("state", "position")
+
 
 class DoubleIntegratorEnv(PlanningEnv):
     """A point robot with double-integrator dynamics in ``[0, 1]^k × [−1, 1]^k`` (base class).
@@ -57,6 +60,12 @@ class DoubleIntegratorEnv(PlanningEnv):
         dt: duration of one RL step.
         max_accel: acceleration of a unit action, per axis.
         collision_penalty, goal_bonus: reward terms (see the subclass docstring).
+        reward_type, collision, rays, shaping_gamma: the RL-ready options of
+            :class:`~lsd_envs.envs.base.PlanningEnv` (rays are cast in position space).
+        goal: ``"state"`` (default: ``desired_goal`` is the goal state, success needs every
+            tolerance) or ``"position"`` (``achieved_goal``/``desired_goal`` are the current and
+            goal positions (k,), success — ``info["is_success"]``, the reward and termination —
+            needs the position tolerance only; the planning problem is unchanged).
     """
 
     spec_type: ClassVar[type[DoubleIntegratorWorld]] = DoubleIntegratorWorld
@@ -65,9 +74,15 @@ class DoubleIntegratorEnv(PlanningEnv):
     def __init__(self, render_mode: str | None = None, *, goal_tolerance=None, speed: float = 0.25,
                  clearance: float = 0.05, min_start_goal_distance: float = 0.5,
                  resolution: float = DEFAULT_RESOLUTION, dt: float = 0.05, max_accel: float = 2.0,
-                 collision_penalty: float = 1.0, goal_bonus: float = 1.0):
+                 collision_penalty: float = 1.0, goal_bonus: float = 1.0, reward_type: str = "cost",
+                 collision: str = "terminate", rays: int | bool = 0, shaping_gamma: float = 1.0,
+                 goal: str = "state"):
         super().__init__(render_mode, dt=dt, grid_cells=OCCUPANCY_CELLS, collision_penalty=collision_penalty,
-                         goal_bonus=goal_bonus)
+                         goal_bonus=goal_bonus, reward_type=reward_type, collision=collision, rays=rays,
+                         shaping_gamma=shaping_gamma)
+        if goal not in GOAL_MODES:
+            raise InvalidInput("goal", f"one of {list(GOAL_MODES)}", goal)
+        self.goal = goal
         k = self.position_dims
         self.state_dim = 2 * k
         self.goal_tolerance = (default_tolerance(k) if goal_tolerance is None
@@ -83,12 +98,29 @@ class DoubleIntegratorEnv(PlanningEnv):
         self.max_accel = positive(max_accel, "max_accel")
         low, high = double_integrator_bounds(k)
         self.action_space = spaces.Box(-1.0, 1.0, (k,), dtype=np.float32)
-        self.observation_space = self._build_observation_space(low, high, low, high)
+        g = k if goal == "position" else 2 * k
+        self.observation_space = self._build_observation_space(low, high, low[:g], high[:g])
 
     @property
     def position_dims(self) -> int:
         """k, the number of position coordinates (the world's)."""
         return self.spec_type.position_dims
+
+    def _position_dims(self) -> int:
+        return self.position_dims
+
+    def _potential_scale(self) -> float:
+        return self.dt  # one step moves at most dt·(speed bound 1) per axis
+
+    def _achieved_goal(self, state: np.ndarray) -> np.ndarray:
+        return state[: self.position_dims] if self.goal == "position" else state
+
+    def _success(self, state: np.ndarray) -> bool:
+        if self.goal == "state":
+            return super()._success(state)
+        goal = self.problem.goal
+        k = self.position_dims
+        return bool(np.all(np.abs(state[:k] - goal.center[:k]) <= goal.tolerance[:k]))
 
     def _world_kwargs(self) -> dict:
         """The draw's keyword arguments every double-integrator world takes."""
@@ -169,5 +201,6 @@ class DoubleIntegratorEnv(PlanningEnv):
         return self.step_cost(action)
 
     def _goal_reached(self, achieved: np.ndarray, desired: np.ndarray) -> np.ndarray:
-        """The goal box: every coordinate within its tolerance, (n, 2k), (n, 2k) -> (n,) bool."""
-        return np.all(np.abs(achieved - desired) <= self.problem.goal.tolerance, axis=-1)
+        """The goal box: every coordinate within its tolerance, (n, g), (n, g) -> (n,) bool (g = 2k or k)."""
+        tol = self.problem.goal.tolerance[: achieved.shape[-1]]
+        return np.all(np.abs(achieved - desired) <= tol, axis=-1)

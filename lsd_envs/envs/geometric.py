@@ -46,6 +46,10 @@ class GeometricEnv(PlanningEnv):
     ``−(length of the step)``, ``−collision_penalty`` (default 1) on a collision and
     ``+goal_bonus`` (default 1) on reaching the goal; ``compute_reward`` computes it
     vectorized from ``achieved_goal``, ``desired_goal`` and ``info`` (for HER).
+    ``reward_type="sparse"`` gives −1 per step until the goal is reached (0 then),
+    ``"dense"`` adds potential-based shaping on the distance to the goal
+    (:class:`~lsd_envs.envs.base.PlanningEnv`); a collision costs ``collision_penalty``
+    in every variant.
 
     ## Starting State
 
@@ -55,13 +59,17 @@ class GeometricEnv(PlanningEnv):
 
     Terminated on reaching the goal ball (``info["is_success"]``) or on a step whose
     segment hits a cube or leaves the bounds (``info["collision"]``; the robot stays
-    put). Truncated after ``max_episode_steps`` = 200 (registered).
+    put). With ``collision="stay"`` a colliding step leaves the state unchanged and the
+    episode goes on. Truncated after ``max_episode_steps`` = 200 (registered).
 
     ## Arguments
 
     ``gym.make("lsd/Geometric2D-v0", render_mode="rgb_array")``; ``dim``,
     ``n_obstacles``, ``side_range``, ``goal_radius`` (default 0.05), ``dt``,
-    ``max_speed``, ``grid_cells``, ``collision_penalty``, ``goal_bonus``.
+    ``max_speed``, ``grid_cells``, ``collision_penalty``, ``goal_bonus``; RL-ready:
+    ``reward_type`` ("cost", "sparse", "dense"), ``collision`` ("terminate", "stay"),
+    ``rays`` (True or K: an observation entry ``rays`` (K,), distances to the nearest
+    cube or bound along K fixed directions), ``shaping_gamma``.
     ``reset(options={"problem": spec_or_json_dict})`` sets a given problem.
 
     ## Version History
@@ -81,9 +89,11 @@ class GeometricEnv(PlanningEnv):
 
     def __init__(self, render_mode: str | None = None, dim: int = 2, n_obstacles: int = 10, side_range=(0.1, 0.25),
                  goal_radius: float = 0.05, dt: float = 0.05, max_speed: float = 1.0, grid_cells: int = 11,
-                 collision_penalty: float = 1.0, goal_bonus: float = 1.0):
+                 collision_penalty: float = 1.0, goal_bonus: float = 1.0, reward_type: str = "cost",
+                 collision: str = "terminate", rays: int | bool = 0, shaping_gamma: float = 1.0):
         super().__init__(render_mode, dt=dt, grid_cells=grid_cells, collision_penalty=collision_penalty,
-                         goal_bonus=goal_bonus)
+                         goal_bonus=goal_bonus, reward_type=reward_type, collision=collision, rays=rays,
+                         shaping_gamma=shaping_gamma)
         if isinstance(dim, bool) or not isinstance(dim, (int, np.integer)) or dim < 2:
             raise InvalidInput("dim", "an integer >= 2", dim)
         self.dim = self.state_dim = int(dim)
@@ -94,6 +104,12 @@ class GeometricEnv(PlanningEnv):
         d = self.dim
         self.action_space = spaces.Box(-1.0, 1.0, (d,), dtype=np.float32)
         self.observation_space = self._build_observation_space(np.zeros(d), np.ones(d), np.zeros(d), np.ones(d))
+
+    def _position_dims(self) -> int:
+        return self.dim
+
+    def _potential_scale(self) -> float:
+        return self.max_speed * self.dt
 
     def _extra_observation_spaces(self):
         f32 = np.float32

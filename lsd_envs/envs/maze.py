@@ -67,7 +67,10 @@ class MazeEnv(DoubleIntegratorEnv):
     (``render_mode="rgb_array"`` for pictures); ``complexity`` ("low", "medium",
     "high"), ``goal_tolerance``, ``speed``, ``clearance``,
     ``min_start_goal_distance``, ``resolution``, ``dt``, ``max_accel``,
-    ``collision_penalty``, ``goal_bonus``. ``reset(options={"problem":
+    ``collision_penalty``, ``goal_bonus``; RL-ready: ``reward_type``, ``collision``,
+    ``rays``, ``shaping_gamma`` (:class:`~lsd_envs.envs.base.PlanningEnv`) and ``goal``
+    ("state", or "position": the goal is the position only,
+    :class:`~lsd_envs.envs.double_integrator.DoubleIntegratorEnv`). ``reset(options={"problem":
     spec_or_json_dict})`` sets a given problem (of any complexity).
 
     ## Version History

@@ -61,7 +61,10 @@ class NarrowPassageEnv(DoubleIntegratorEnv):
 
     ``gym.make("lsd/NarrowPassage-v0", render_mode="rgb_array")``;
     ``goal_tolerance``, ``speed``, ``clearance``, ``min_start_goal_distance``,
-    ``resolution``, ``dt``, ``max_accel``, ``collision_penalty``, ``goal_bonus``.
+    ``resolution``, ``dt``, ``max_accel``, ``collision_penalty``, ``goal_bonus``; RL-ready:
+    ``reward_type``, ``collision``, ``rays``, ``shaping_gamma``
+    (:class:`~lsd_envs.envs.base.PlanningEnv`) and ``goal`` ("state", or "position": the
+    goal is the position only, :class:`~lsd_envs.envs.double_integrator.DoubleIntegratorEnv`).
     ``reset(options={"problem": spec_or_json_dict})`` sets a given problem.
 
     ## Version History
