@@ -225,6 +225,12 @@ def _start(config: GenerateConfig, directory: Path, settings: dict) -> dict | No
                                "pass --overwrite (overwrite=True) to replace it, or choose another folder")
     if config.overwrite:
         manifest = None
+    elif manifest is None:
+        orphans = sorted(f.name for f in directory.iterdir() if SHARD_RE.match(f.name))
+        if orphans:
+            raise DatasetError(f"{directory}: holds {len(orphans)} shard files ({orphans[0]}, ...) but no {MANIFEST}, so "
+                               "their settings are unknown; pass --overwrite (overwrite=True) to replace them, or "
+                               "choose another folder")
     for f in directory.iterdir():
         if TEMP_RE.match(f.name) or (manifest is None and (SHARD_RE.match(f.name) or f.name == MANIFEST)):
             f.unlink()

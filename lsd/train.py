@@ -92,6 +92,7 @@ def train_model(env_id: str, data, out, *, dependent: int = 1, recon_weights="au
         InvalidInput: a bad setting.
     """
     out = check_output_dir(out, "out")
+    TrainConfig(**train_settings)  # every setting checked before the data are read
     env = make_env(env_id)
     env.reset(seed=0)
     x, y, meta = load_dataset(data)

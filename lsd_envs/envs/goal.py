@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import gymnasium as gym
 import numpy as np
+from gymnasium.wrappers import PassiveEnvChecker
 
 from planners.errors import InvalidInput
 
@@ -46,6 +47,29 @@ class ForwardComputeReward(gym.Wrapper, gym.utils.RecordConstructorArgs):
         gym.utils.RecordConstructorArgs.__init__(self)
         gym.Wrapper.__init__(self, env)
 
+    def reset(self, *, seed=None, options=None):
+        """``reset``; a first reset that raises (a bad ``options["problem"]``) leaves the env usable.
+
+        Works around Gymnasium 1.4's ``PassiveEnvChecker``: after its first ``reset``
+        raises, it counts the reset as checked but keeps no data, and every later
+        ``step`` fails with ``TypeError: cannot unpack non-iterable NoneType``. Here
+        the checker is told to check the next reset again.
+        """
+        try:
+            return self.env.reset(seed=seed, options=options)
+        except Exception:
+            _recheck_failed_first_reset(self.env)
+            raise
+
     def compute_reward(self, achieved_goal, desired_goal, info) -> np.ndarray | float:
         """The wrapped env's ``compute_reward`` (the innermost wrapper or env that defines it)."""
         return self.env.get_wrapper_attr("compute_reward")(achieved_goal, desired_goal, info)
+
+
+def _recheck_failed_first_reset(env: gym.Env) -> None:
+    """Let a ``PassiveEnvChecker`` below ``env`` whose first ``reset`` raised check the next one."""
+    while isinstance(env, gym.Wrapper):
+        if isinstance(env, PassiveEnvChecker) and env.checked_reset and not env.checked_step:
+            if getattr(env, "_previous_data", ()) is None:
+                env.checked_reset = False
+        env = env.env

@@ -73,6 +73,8 @@ from planners.errors import InvalidInput, ProblemFileError
 SYSTEM = "double_integrator"
 DEFAULT_TOLERANCE = (0.05, 0.25)  # position, velocity
 DEFAULT_RESOLUTION = 0.02
+#: the finest motion-check resolution accepted (memory and time grow as 1 / resolution)
+MIN_RESOLUTION = 1e-4
 OCCUPANCY_CELLS = 11
 
 
@@ -235,6 +237,20 @@ class DoubleIntegratorWorld:
         return 2 * self.position_dims
 
     @property
+    def passage_width(self) -> float:
+        """The narrowest free passage a problem of this world can have (the resolution must stay below it)."""
+        raise NotImplementedError
+
+    def __post_init__(self) -> None:
+        """Refuse a resolution that makes every problem unsolvable or every motion check huge."""
+        r, width = self.resolution, self.passage_width
+        if not MIN_RESOLUTION <= r < width:
+            raise InvalidInput("resolution", f"a number in [{MIN_RESOLUTION:g}, {width:.4g}): motion checks inflate "
+                               f"the obstacles by resolution / 2, which closes this world's narrowest passages "
+                               f"({width:.4g} wide); below {MIN_RESOLUTION:g} a check holds over 10^4 states per unit "
+                               "of trajectory", r)
+
+    @property
     def boxes(self) -> np.ndarray:
         """The obstacle boxes in positions, shape (m, 2, k)."""
         raise NotImplementedError
@@ -297,7 +313,12 @@ class DoubleIntegratorWorld:
             raise ProblemFileError("goal_tolerance", "numbers > 0", data["goal_tolerance"], path)
         resolution = json_number(data, "resolution", path, DEFAULT_RESOLUTION)
         extra = {key: v for key, v in data.items() if key not in COMMON_KEYS + cls.json_keys}
-        spec = cls._from_world_json(data, start, goal, tol, resolution, extra, path)
+        try:
+            spec = cls._from_world_json(data, start, goal, tol, resolution, extra, path)
+        except InvalidInput as err:
+            if isinstance(err, ProblemFileError):
+                raise
+            raise ProblemFileError(err.field, err.expected, err.got, path) from None
         spec._check_derived(data, path)
         return spec
 

@@ -148,6 +148,12 @@ class MazeSpec(DoubleIntegratorWorld):
     json_keys = ("maze",)
 
     @property
+    def passage_width(self) -> float:
+        """A corridor is one inner cell wide."""
+        inner = np.asarray(self.grid).shape[0] - 2
+        return 1.0 / inner
+
+    @property
     def boxes(self) -> np.ndarray:
         """One square box per occupied inner cell, shape (c, 2, 2)."""
         return maze_boxes(self.grid)

@@ -144,6 +144,11 @@ class NarrowPassageSpec(DoubleIntegratorWorld):
     json_keys = ("gaps", "wall_thickness")
 
     @property
+    def passage_width(self) -> float:
+        """Every gap is as wide as the walls are thick."""
+        return float(self.wall_thickness)
+
+    @property
     def boxes(self) -> np.ndarray:
         """The wall boxes, shape (5, 2, 3)."""
         return narrow_passage_boxes(self.gaps, self.wall_thickness)

@@ -134,3 +134,32 @@ def test_evaluate_stops_keeps_its_parts_and_resumes(tmp_path):
     assert len(parts) == 40 and all(parts[name] == text for name, text in kept.items())  # finished parts untouched
     rows = (out / "results.csv").read_text().splitlines()
     assert len(rows) == 1 + 40 * 2 * 3
+
+
+def children(pid: int) -> list[int]:
+    try:
+        return [int(c) for c in Path(f"/proc/{pid}/task/{pid}/children").read_text().split()]
+    except OSError:
+        return []
+
+
+def test_a_killed_worker_ends_the_job_with_a_message_and_it_resumes(reference, tmp_path):
+    out = tmp_path / "data"
+    proc = lsd(GENERATE + ["--out", str(out)])
+    try:
+        wait_for(lambda: shards_done(out) >= 1 and len(children(proc.pid)) >= 2 or proc.poll() is not None, 120,
+                 "the workers and a first shard")
+        assert proc.poll() is None
+        os.kill(children(proc.pid)[0], signal.SIGKILL)  # as the OOM killer would
+        _, err = proc.communicate(timeout=10)
+    finally:
+        if proc.poll() is None:
+            os.killpg(proc.pid, signal.SIGKILL)
+    assert proc.returncode == 2, err
+    assert "a worker process" in err and "died" in err and "run the same command again to resume" in err
+    assert "Traceback" not in err
+    wait_for(lambda: not group_alive(proc.pid), 2.0, "every worker to be gone")
+    finished = subprocess.run([sys.executable, "-m", "lsd", *GENERATE, "--out", str(out)], capture_output=True,
+                              text=True, timeout=300)
+    assert finished.returncode == 0, finished.stderr
+    assert dataset_bytes(out) == dataset_bytes(reference)
