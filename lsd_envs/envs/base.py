@@ -28,7 +28,7 @@ from gymnasium import spaces
 from lsd_envs.render import render_problem_rgb
 from planners.core.problem import PlanningProblem
 from planners.core.rays import ray_directions, ray_distances
-from planners.core.validation import positive
+from planners.core.validation import positive, positive_int
 from planners.errors import InvalidInput
 
 #: values of the RL-ready options (the first of each is the default, what the planners' pipelines use)
@@ -79,9 +79,9 @@ class PlanningEnv(gym.Env):
         self.dt = positive(dt, "dt")
         if 1.0 / self.dt != self.metadata["render_fps"]:
             self.metadata = {**self.metadata, "render_fps": 1.0 / self.dt}
-        self.grid_cells = int(grid_cells)
-        self.collision_penalty = float(collision_penalty)
-        self.goal_bonus = float(goal_bonus)
+        self.grid_cells = positive_int(grid_cells, "grid_cells", minimum=2)
+        self.collision_penalty = positive(collision_penalty, "collision_penalty", allow_zero=True)
+        self.goal_bonus = positive(goal_bonus, "goal_bonus", allow_zero=True)
         if reward_type not in REWARD_TYPES:
             raise InvalidInput("reward_type", f"one of {list(REWARD_TYPES)}", reward_type)
         if collision not in COLLISION_MODES:
@@ -195,7 +195,9 @@ class PlanningEnv(gym.Env):
     # --- Gymnasium API -----------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         super().reset(seed=seed)
-        options = options or {}
+        options = {} if options is None else options
+        if not isinstance(options, dict):
+            raise InvalidInput("options", "a dict (e.g. {'problem': {...}}) or None", options)
         unknown = set(options) - {"problem"}
         if unknown:
             raise InvalidInput("options", "only the key 'problem'", sorted(unknown))
@@ -203,16 +205,38 @@ class PlanningEnv(gym.Env):
             self.world = self._world_from_options(options["problem"])
         else:
             self.world = self._draw_world(self.np_random)
-        self.problem = self._make_problem(self.world)
+        problem = self._make_problem(self.world)
+        if "problem" in options:
+            self._check_observable(problem)
+        self.problem = problem
         self.state = self.problem.start.copy()
         self._path = [self.state.copy()]
         self._overlay = {}
         return self._observation(), self._info(collision=False, step_length=0.0, previous=self.state)
 
+    def _check_observable(self, problem: PlanningProblem) -> None:
+        """Refuse a given problem whose observations would fall outside ``observation_space``."""
+        previous = (self.problem, self.state)
+        self.problem, self.state = problem, problem.start.copy()
+        try:
+            obs = self._observation()
+        finally:
+            self.problem, self.state = previous
+        space = self.observation_space
+        outside = [key for key, value in obs.items() if not space[key].contains(value)]
+        if outside:
+            key = outside[0]
+            raise InvalidInput(f"options['problem'] ({key})", f"values within this env's observation space "
+                               f"[{space[key].low.min():g}, {space[key].high.max():g}] (make the env for that problem)",
+                               obs[key])
+
     def step(self, action):
         if self.problem is None:
             raise InvalidInput("step", "reset() to be called first", "no problem drawn")
-        act = np.asarray(action, dtype=np.float64)
+        try:
+            act = np.asarray(action, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InvalidInput("action", f"numbers of shape {self.action_space.shape}", action) from None
         if act.shape != self.action_space.shape:
             raise InvalidInput("action", f"an array of shape {self.action_space.shape}", f"shape {act.shape}")
         if not np.all(np.isfinite(act)):

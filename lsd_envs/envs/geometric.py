@@ -9,7 +9,11 @@ from lsd_envs.envs.base import PlanningEnv
 from lsd_envs.worlds.box_world import BoxWorldSpec, random_box_world
 from lsd_envs.worlds.problem_io import problem_from_dict, problem_to_dict
 from planners.core.problem import PlanningProblem
+from planners.core.validation import positive, positive_int
 from planners.errors import InvalidInput
+
+#: the most occupancy cells a geometric env builds (11^5 = 161051 fits; 11^7 would need ~1.3 GiB)
+MAX_GRID_CELLS = 1_000_000
 
 
 class GeometricEnv(PlanningEnv):
@@ -97,10 +101,24 @@ class GeometricEnv(PlanningEnv):
         if isinstance(dim, bool) or not isinstance(dim, (int, np.integer)) or dim < 2:
             raise InvalidInput("dim", "an integer >= 2", dim)
         self.dim = self.state_dim = int(dim)
-        self.n_obstacles = int(n_obstacles)
-        self.side_range = tuple(side_range)
-        self.goal_radius = float(goal_radius)
-        self.max_speed = float(max_speed)
+        self.n_obstacles = positive_int(n_obstacles, "n_obstacles", minimum=0)
+        try:
+            lo, hi = (float(v) for v in side_range)
+        except (TypeError, ValueError):
+            raise InvalidInput("side_range", "two numbers (lo, hi) with 0 < lo <= hi < 1", side_range) from None
+        if not 0 < lo <= hi < 1:
+            raise InvalidInput("side_range", "two numbers (lo, hi) with 0 < lo <= hi < 1", side_range)
+        self.side_range = (lo, hi)
+        self.goal_radius = positive(goal_radius, "goal_radius")
+        if self.goal_radius >= 0.5:
+            raise InvalidInput("goal_radius", "a number in (0, 0.5) (the goal ball must fit in [0, 1]^d)", goal_radius)
+        self.max_speed = positive(max_speed, "max_speed")
+        cells = self.grid_cells**self.dim
+        if cells > MAX_GRID_CELLS:
+            raise InvalidInput("grid_cells", f"grid_cells^dim <= {MAX_GRID_CELLS:.0e} occupancy cells (the grid is "
+                               f"grid_cells^dim; {self.grid_cells}^{self.dim} = {cells:.3g} would take "
+                               f"{cells * (self.n_obstacles + 1) * self.dim * 8 / 2**30:.1f} GiB to build)",
+                               self.grid_cells)
         d = self.dim
         self.action_space = spaces.Box(-1.0, 1.0, (d,), dtype=np.float32)
         self.observation_space = self._build_observation_space(np.zeros(d), np.ones(d), np.zeros(d), np.ones(d))

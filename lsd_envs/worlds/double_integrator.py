@@ -91,7 +91,10 @@ def default_tolerance(k: int) -> np.ndarray:
 
 def goal_tolerance_vector(value, k: int) -> np.ndarray:
     """Validate a goal tolerance (a scalar or 2k values, each finite and > 0) as a (2k,) array."""
-    tol = np.broadcast_to(np.asarray(value, dtype=np.float64), (2 * k,)).copy()
+    try:
+        tol = np.broadcast_to(np.asarray(value, dtype=np.float64), (2 * k,)).copy()
+    except (TypeError, ValueError):
+        raise InvalidInput("goal_tolerance", f"a number or {2 * k} numbers > 0", value) from None
     if not np.all(np.isfinite(tol)) or np.any(tol <= 0):
         raise InvalidInput("goal_tolerance", f"{2 * k} finite numbers > 0", value)
     return tol

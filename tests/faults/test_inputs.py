@@ -228,3 +228,51 @@ def test_the_upstream_checker_bug_is_still_there_without_the_workaround():
     env.reset(seed=0)
     with pytest.raises(TypeError, match="NoneType"):
         env.step(env.action_space.sample())
+
+
+# ------------------------------------------------------------------ D10: env constructors and reset options
+@pytest.mark.parametrize("env_id, kwargs, field", [
+    ("lsd/Geometric2D-v0", {"dt": -0.05}, "dt"), ("lsd/Geometric2D-v0", {"dt": 0}, "dt"),
+    ("lsd/Geometric2D-v0", {"max_speed": float("nan")}, "max_speed"),
+    ("lsd/Geometric2D-v0", {"max_speed": -1}, "max_speed"),
+    ("lsd/Geometric2D-v0", {"collision_penalty": float("nan")}, "collision_penalty"),
+    ("lsd/Geometric2D-v0", {"grid_cells": 0}, "grid_cells"), ("lsd/Geometric2D-v0", {"grid_cells": -3}, "grid_cells"),
+    ("lsd/Geometric2D-v0", {"n_obstacles": -1}, "n_obstacles"),
+    ("lsd/Geometric2D-v0", {"n_obstacles": 2.5}, "n_obstacles"),
+    ("lsd/Geometric2D-v0", {"side_range": 0.1}, "side_range"),
+    ("lsd/Geometric2D-v0", {"dim": 10}, "grid_cells"),
+    ("lsd/NarrowPassage-v0", {"goal_tolerance": [0.1, 0.1]}, "goal_tolerance"),
+])
+def test_env_arguments_are_validated(env_id, kwargs, field):
+    import gymnasium as gym
+
+    with pytest.raises(InvalidInput, match=rf"^{field}: expected"):
+        gym.make(env_id, **kwargs).reset(seed=0)
+
+
+def test_a_resolution_that_closes_the_passages_is_refused_by_the_env():
+    import gymnasium as gym
+
+    with pytest.raises(InvalidInput, match="resolution: expected a number in"):
+        gym.make("lsd/NarrowPassage-v0", resolution=0.5).reset(seed=0)
+
+
+def test_reset_refuses_a_problem_outside_the_observation_space():
+    import gymnasium as gym
+
+    env = gym.make("lsd/Geometric2D-v0")
+    problem = {"dim": 2, "bounds": [[0, 0], [2, 2]], "boxes": [[[0.4, 0.4], [0.6, 0.6]]] * 10, "start": [1.5, 1.5],
+               "goal": [1.9, 0.1], "goal_radius": 0.05}
+    with pytest.raises(InvalidInput, match="observation space"):
+        env.reset(options={"problem": problem})
+    with pytest.raises(InvalidInput, match="options: expected a dict"):
+        env.reset(options="problem")
+
+
+def test_an_object_action_is_an_input_error():
+    import gymnasium as gym
+
+    env = gym.make("lsd/Geometric2D-v0").unwrapped
+    env.reset(seed=0)
+    with pytest.raises(InvalidInput, match="action"):
+        env.step(np.array([object(), object()]))
