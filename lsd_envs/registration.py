@@ -40,6 +40,10 @@ ENVS: dict[str, tuple[str, dict, int, str]] = {
                           "2-D double integrator (4-D state) in a random maze, (n, m) = (4, 2)"),
     "lsd/MazeHigh-v0": ("lsd_envs.envs.maze:MazeEnv", {"complexity": "high"}, 200,
                         "2-D double integrator (4-D state) in a random maze, (n, m) = (6, 4)"),
+    "lsd/Chain8-v0": ("lsd_envs.envs.chain:ChainEnv", {}, 200,
+                      "8-DoF kinematic chain (capsule links, python-fcl) among 10 random cubes in [0,1]^3"),
+    "lsd/MultiRobot3-v0": ("lsd_envs.envs.multirobot:MultiRobotEnv", {}, 200,
+                           "three disc robots in [0,1]^2 among 6 boxes, planned jointly, exact motion checks"),
 }
 
 

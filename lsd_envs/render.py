@@ -1,7 +1,9 @@
 """Pictures of problems, samples, trees and paths (matplotlib, without pyplot).
 
 2-D problems are drawn as they are; higher-dimensional ones as the projection
-on their first two workspace coordinates (3-D box worlds in a 3-D axes).
+on their first two workspace coordinates (3-D box worlds in a 3-D axes). A
+problem with a ``scene`` (robots with a body: the kinematic chain, drawn in 3-D,
+and the disc robots) is drawn in its workspace instead: :func:`draw_scene`.
 
 Frames and files are drawn on a :class:`matplotlib.figure.Figure` with its own
 Agg canvas (:class:`~matplotlib.backends.backend_agg.FigureCanvasAgg`): nothing
@@ -44,6 +46,9 @@ def draw_problem(ax, problem: PlanningProblem, samples=None, path=None, tree=Non
     ``ax`` is any matplotlib axes (a 3-D one draws 3-D box worlds in 3-D), e.g. from
     ``plt.subplots()`` in a notebook or from :func:`new_axes`.
     """
+    if getattr(problem, "scene", None) is not None:
+        draw_scene(ax, problem, samples=samples, path=draw_path_of(path, path_points), title=title)
+        return
     dims = _workspace_dims(problem)
     three_d = dims.size == 3 and hasattr(ax, "zaxis")
     px, py = dims[0], dims[1] if dims.size > 1 else dims[0]
@@ -110,11 +115,75 @@ def _draw_box3d(ax, lo, hi):
     ax.add_collection3d(Poly3DCollection(faces, facecolors="0.3", edgecolors="0.1", linewidths=0.3, alpha=0.5))
 
 
+def draw_path_of(path, path_points):
+    """The states to draw for a path: its discretized trajectory when there is one."""
+    return path_points if path_points is not None else path
+
+
+_ROBOT_COLORS = ("tab:red", "tab:blue", "tab:green", "tab:purple", "tab:brown", "tab:olive")
+
+
+def draw_scene(ax, problem: PlanningProblem, samples=None, path=None, title: str | None = None) -> None:
+    """Draw a problem with a ``scene`` in its workspace.
+
+    ``scene["kind"] == "chain"``: boxes, the chain at the start (red) and the goal
+    (blue), configurations along ``path`` (orange) and the tip's trajectory, on 3-D
+    axes; samples as tip positions. ``"multirobot"``: boxes, each robot's start disc,
+    goal disc and trajectory in its own colour, samples as robot positions.
+    """
+    scene = problem.scene
+    boxes = np.asarray(scene["boxes"])
+    ws = np.asarray(scene["workspace"])
+    if scene["kind"] == "chain":
+        chain = scene["chain"]
+        for blo, bhi in boxes:
+            _draw_box3d(ax, blo, bhi)
+        lw = max(1.0, 150 * scene["radius"])
+        if samples is not None and len(samples):
+            tips = chain.forward(np.asarray(samples)[:2000])[:, -1]
+            ax.scatter(tips[:, 0], tips[:, 1], tips[:, 2], s=2, c="tab:green", depthshade=False)
+        if path is not None and len(path) > 1:
+            pos = chain.forward(np.asarray(path))
+            for q in pos[np.linspace(0, len(pos) - 1, 8).round().astype(int)]:
+                ax.plot(q[:, 0], q[:, 1], q[:, 2], color="tab:orange", lw=lw / 2, alpha=0.6)
+            ax.plot(pos[:, -1, 0], pos[:, -1, 1], pos[:, -1, 2], color="tab:orange", lw=1.5)
+        for state, color in ((problem.start, "red"), (problem.goal.center, "blue")):
+            q = chain.forward(state[None])[0]
+            ax.plot(q[:, 0], q[:, 1], q[:, 2], "-o", color=color, lw=lw, ms=2)
+        ax.set_xlim(ws[0, 0], ws[1, 0])
+        ax.set_ylim(ws[0, 1], ws[1, 1])
+        ax.set_zlim(ws[0, 2], ws[1, 2])
+    else:
+        for blo, bhi in boxes:
+            ax.add_patch(Rectangle((blo[0], blo[1]), bhi[0] - blo[0], bhi[1] - blo[1], color="0.15", zorder=1))
+        r, robots = scene["radius"], scene["robots"]
+        start = problem.start.reshape(robots, 2)
+        goal = problem.goal.center.reshape(robots, 2)
+        for i in range(robots):
+            color = _ROBOT_COLORS[i % len(_ROBOT_COLORS)]
+            if samples is not None and len(samples):
+                s = np.asarray(samples).reshape(len(samples), robots, 2)[:, i]
+                ax.scatter(s[:, 0], s[:, 1], s=2, c=color, alpha=0.3, zorder=2, linewidths=0)
+            if path is not None and len(path) > 1:
+                p = np.asarray(path).reshape(len(path), robots, 2)[:, i]
+                ax.plot(p[:, 0], p[:, 1], color=color, lw=1.5, zorder=4)
+            ax.add_patch(Circle(tuple(start[i]), r, color=color, zorder=5))
+            ax.add_patch(Circle(tuple(goal[i]), max(r, problem.goal.radius), fill=False, ec=color, lw=1.5, zorder=5))
+        ax.set_xlim(ws[0, 0], ws[1, 0])
+        ax.set_ylim(ws[0, 1], ws[1, 1])
+        ax.set_aspect("equal")
+    ax.set_xticks([])
+    ax.set_yticks([])
+    if title:
+        ax.set_title(title, fontsize=9)
+
+
 def new_axes(problem: PlanningProblem, size: int = 400, dpi: int = 100):
     """A figure (with an Agg canvas, outside pyplot) and axes suited to the problem (3-D for 3-D box worlds)."""
     fig = Figure(figsize=(size / dpi, size / dpi), dpi=dpi)
     FigureCanvasAgg(fig)
-    if _workspace_dims(problem).size == 3:
+    scene = getattr(problem, "scene", None)
+    if (scene is None and _workspace_dims(problem).size == 3) or (scene is not None and scene["kind"] == "chain"):
         ax = fig.add_subplot(111, projection="3d")
     else:
         ax = fig.add_axes([0.03, 0.03, 0.94, 0.91])

@@ -28,10 +28,12 @@ from typing import Any
 import numpy as np
 
 from lsd_envs.worlds.box_world import BoxWorldSpec
+from lsd_envs.worlds.chain import ChainSpec
 from lsd_envs.worlds.double_integrator import SYSTEM as DOUBLE_INTEGRATOR
 from lsd_envs.worlds.double_integrator import DoubleIntegratorWorld
 from lsd_envs.worlds.json_numbers import MAX_MAGNITUDE, MIN_WIDTH, is_json_number, json_numbers
 from lsd_envs.worlds.maze import MazeSpec
+from lsd_envs.worlds.multirobot import MultiRobotSpec
 from lsd_envs.worlds.narrow_passage import NarrowPassageSpec
 from planners.core.files import write_json_atomic  # noqa: F401  (re-exported)
 from planners.errors import ProblemFileError
@@ -43,6 +45,9 @@ DOUBLE_INTEGRATOR_WORLDS: dict[str, type[DoubleIntegratorWorld]] = {
     NarrowPassageSpec.world: NarrowPassageSpec,
     MazeSpec.world: MazeSpec,
 }
+
+#: ``"system"`` of a problem file with its own schema -> its spec class (``from_dict``, ``to_problem``)
+SYSTEMS: dict[str, type] = {"chain": ChainSpec, "multirobot": MultiRobotSpec}
 
 
 def _vector(data: dict, key: str, dim: int, path) -> np.ndarray:
@@ -178,8 +183,12 @@ def planning_problem_from_dict(data: Any, path: str | None = None):
     Box worlds (the schema above) are the default; other systems are told apart by
     further keys (see the README's schema section): ``"system": "double_integrator"``
     reads a problem of one of the :data:`DOUBLE_INTEGRATOR_WORLDS` (schema in
-    :mod:`lsd_envs.worlds.double_integrator`).
+    :mod:`lsd_envs.worlds.double_integrator`); ``"chain"`` and ``"multirobot"`` read
+    the :data:`SYSTEMS` (schemas in :mod:`lsd_envs.worlds.chain` and
+    :mod:`lsd_envs.worlds.multirobot`).
     """
+    if isinstance(data, dict) and data.get("system") in SYSTEMS:
+        return SYSTEMS[data["system"]].from_dict(data, path).to_problem()
     if isinstance(data, dict) and "system" in data:
         return double_integrator_from_dict(data, path).to_problem()
     return problem_from_dict(data, path).to_problem()

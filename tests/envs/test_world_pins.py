@@ -36,6 +36,12 @@ PINS = {
     ("lsd/NarrowPassage-v0", 0): ("e5004dcfb990f621", "3359f2e7091ec6e3"),
     ("lsd/NarrowPassage-v0", 1): ("be353b122638b266", "9238ed2b5412365c"),
     ("lsd/NarrowPassage-v0", 7): ("cc34c7f20e529541", "e1e2db9134a8042e"),
+    ("lsd/Chain8-v0", 0): ("a89de708f72b9ba3", "01bc6f3f0d8277c2"),
+    ("lsd/Chain8-v0", 1): ("51977d82ef6827f4", "35cff8462a5cb73a"),
+    ("lsd/Chain8-v0", 7): ("b9d920790bcef1be", "e9054d6bcd0735c2"),
+    ("lsd/MultiRobot3-v0", 0): ("f67d8059800c338f", "bbdbc91fcd2fad3e"),
+    ("lsd/MultiRobot3-v0", 1): ("a736d1034af912ed", "ad2edca63ac9d71d"),
+    ("lsd/MultiRobot3-v0", 7): ("b25eb9128c90ffd5", "4ee580541d970744"),
 }
 
 

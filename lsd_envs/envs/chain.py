@@ -1,0 +1,134 @@
+"""An 8-DoF kinematic chain among random cubes, planned in joint space (the paper's "Chain")."""
+
+from __future__ import annotations
+
+import numpy as np
+from gymnasium import spaces
+
+from lsd_envs.envs.base import PlanningEnv
+from lsd_envs.worlds.chain import DOF, GOAL_RADIUS, JOINT_LIMIT, RESOLUTION, SYSTEM, ChainSpec, random_chain_world
+from planners.core.problem import PlanningProblem
+from planners.core.validation import positive
+from planners.errors import InvalidInput
+
+VOXELS = 11  #: voxel-grid points per axis of the occupancy entry (``linspace(0, 1, 11)``)
+
+
+class ChainEnv(PlanningEnv):
+    """## Description
+
+    An arm of 8 revolute joints about alternating axes ``z, y, z, …`` from the base
+    (0.1, 0.5, 0.5), links 0.1 long and 0.02 thick (capsules), in the workspace
+    [0, 1]³ among ``n_obstacles`` (10) random cubes (:mod:`lsd_envs.worlds.chain`
+    has the kinematics, the distribution and the JSON). The state is the joint
+    vector q ∈ [−π/2, π/2]⁸; a state is valid when every link is inside the workspace,
+    touches no cube (python-fcl) and non-adjacent links do not touch. Connections
+    are straight joint-space lines, checked conservatively (no link point moves more
+    than ``resolution`` = 0.01 between checks, and the checks use links 0.005
+    thicker); cost: joint-space length; goal: the joint-space ball of
+    ``goal_radius`` (0.2) around the goal configuration.
+
+    ## Action Space
+
+    ``Box(-1, 1, (8,))``: joint velocities, scaled by ``max_speed`` (1 rad/s) and
+    applied for ``dt`` (0.05 s). Actions outside the space raise.
+
+    ## Observation Space
+
+    A flat ``Dict`` of float32 arrays: ``observation``, ``achieved_goal`` the joint
+    vector (8,); ``desired_goal`` the goal configuration (8,); ``start`` (8,);
+    ``obstacles`` the (10, 2, 3) cube corners, flattened (60,); ``occupancy`` the
+    workspace's voxel occupancy at the 11³ points ``linspace(0, 1, 11)`` per axis,
+    x-major, **1 = free** (1331,). Every cube (sides ≥ 0.1) holds at least one grid point.
+
+    ## Rewards
+
+    ``−(joint-space length of the step)``, ``−collision_penalty`` on a collision,
+    ``+goal_bonus`` on reaching the goal; ``compute_reward`` is vectorized (HER).
+
+    ## Starting State
+
+    The problem's start configuration.
+
+    ## Episode End
+
+    Terminated on reaching the goal ball or on a step whose motion collides (the arm
+    stays put); truncated after 200 steps (registered).
+
+    ## Arguments
+
+    ``gym.make("lsd/Chain8-v0", render_mode="rgb_array")``; ``n_obstacles``,
+    ``goal_radius``, ``resolution``, ``dt``, ``max_speed``, ``collision_penalty``,
+    ``goal_bonus`` and the base env's RL options. ``reset(options={"problem": spec_or_json_dict})``
+    sets a given problem.
+
+    ## Version History
+
+    * v0: initial version.
+
+    Example:
+        >>> import gymnasium as gym
+        >>> import lsd_envs
+        >>> env = gym.make("lsd/Chain8-v0")
+        >>> obs, info = env.reset(seed=0)
+        >>> obs["occupancy"].shape, obs["obstacles"].shape, env.unwrapped.conditioning_vector().shape
+        ((1331,), (60,), (1347,))
+        >>> env.unwrapped.problem.is_valid(obs["start"][None].astype(float)).tolist()
+        [True]
+    """
+
+    def __init__(self, render_mode: str | None = None, n_obstacles: int = 10, goal_radius: float = GOAL_RADIUS,
+                 resolution: float = RESOLUTION, dt: float = 0.05, max_speed: float = 1.0,
+                 collision_penalty: float = 1.0, goal_bonus: float = 1.0, **rl_options):
+        super().__init__(render_mode, dt=dt, grid_cells=VOXELS, collision_penalty=collision_penalty,
+                         goal_bonus=goal_bonus, **rl_options)
+        if isinstance(n_obstacles, bool) or not isinstance(n_obstacles, (int, np.integer)) or n_obstacles < 0:
+            raise InvalidInput("n_obstacles", "an integer >= 0", n_obstacles)
+        self.n_obstacles = int(n_obstacles)
+        self.goal_radius = positive(goal_radius, "goal_radius")
+        self.resolution = positive(resolution, "resolution")
+        self.max_speed = positive(max_speed, "max_speed")
+        self.state_dim = DOF
+        low, high = np.full(DOF, -JOINT_LIMIT), np.full(DOF, JOINT_LIMIT)
+        self.action_space = spaces.Box(-1.0, 1.0, (DOF,), dtype=np.float32)
+        self.observation_space = self._build_observation_space(low, high, low, high)
+
+    def _extra_observation_spaces(self):
+        f32 = np.float32
+        return {"obstacles": spaces.Box(0.0, 1.0, (self.n_obstacles * 6,), dtype=f32),
+                "occupancy": spaces.Box(0.0, 1.0, (VOXELS**3,), dtype=f32)}
+
+    def _extra_observation(self):
+        return {"obstacles": self.world.boxes.ravel(), "occupancy": self.problem.conditioning["occupancy"].ravel()}
+
+    def _draw_world(self, rng):
+        return random_chain_world(rng, n_boxes=self.n_obstacles, goal_radius=self.goal_radius,
+                                  resolution=self.resolution)
+
+    def _world_from_options(self, problem):
+        if isinstance(problem, dict):
+            if problem.get("system") != SYSTEM:
+                raise InvalidInput("options['problem']", f"a ChainSpec or its JSON dict (system '{SYSTEM}')",
+                                   problem.get("system"))
+            problem = ChainSpec.from_dict(problem)
+        if not isinstance(problem, ChainSpec):
+            raise InvalidInput("options['problem']", "a ChainSpec or its JSON dict", type(problem).__name__)
+        if problem.dim != DOF or len(problem.boxes) != self.n_obstacles:
+            raise InvalidInput("options['problem']", f"{DOF} joints and {self.n_obstacles} boxes (the observation's)",
+                               f"{problem.dim} joints, {len(problem.boxes)} boxes")
+        return problem
+
+    def _make_problem(self, world: ChainSpec) -> PlanningProblem:
+        return world.to_problem()
+
+    def _move(self, state, action):
+        return state + np.asarray(action, dtype=np.float64) * self.max_speed * self.dt
+
+    def problem_dict(self) -> dict:
+        """The current problem as its JSON object (schema: :mod:`lsd_envs.worlds.chain`)."""
+        return self.world.to_dict()
+
+    def conditioning_vector(self) -> np.ndarray:
+        """y = [start (8), goal (8), voxel occupancy (11³ = 1331, x-major, 1 = free)] as float32 (1347 values)."""
+        c = self.problem.conditioning
+        return np.concatenate([c["start"], c["goal"], c["occupancy"].ravel()]).astype(np.float32)

@@ -1,0 +1,346 @@
+"""The 8-DoF kinematic chain in clutter (the paper's "Chain"): its world, exact validity and conservative motions.
+
+The chain (:class:`~lsd_envs.kinematics.Chain`): 8 revolute joints about
+alternating axes ``z, y, z, y, …`` from ``base`` (0.1, 0.5, 0.5), links 0.1 long,
+capsules of radius ``link_radius`` 0.02, joint limits [−π/2, π/2]. The workspace
+[0, 1]³ holds 10 random axis-aligned cubes (sides U[0.1, 0.25], lower corners
+uniform so they lie inside it), each redrawn until it keeps the ball of radius
+``L1 + r + clearance`` around the base free (so the base link is free at every
+``q1``). A configuration is valid when every link capsule is inside the
+workspace, touches no box (python-fcl, :class:`ChainValidity`) and non-adjacent
+links do not touch. Start and goal are uniform valid configurations with
+``clearance`` (default 0.02) to spare, at least ``min_start_goal_distance``
+(default 1.0) apart in joint space. Cost: joint-space path length; goal: the
+joint-space ball of ``goal_radius`` (0.2) around ``goal``.
+
+**Motions** (:class:`ChainMotionValidator`) are straight joint-space lines,
+checked at configurations so close that no point of any link moves more than
+``resolution`` δ (default 0.01, workspace units) between two of them (the bound
+of :meth:`~lsd_envs.kinematics.Chain.displacement_bound`). Every point of the
+continuous motion is then within δ/2 of where it is at a checked configuration,
+so the checks use capsules of radius ``r + δ/2`` against the boxes and each
+other (pairs ``2r + δ`` apart) and a workspace shrunk by ``δ/2``: conservative,
+no contact between checks is missed.
+
+**JSON** (other keys kept on a round-trip)::
+
+    {"system": "chain", "dim": 8, "bounds": [[8 lows], [8 highs]], "workspace": [[0,0,0],[1,1,1]],
+     "base": [3], "axes": ["z","y",…], "link_lengths": [8], "link_radius": r,
+     "boxes": [[[lo3],[hi3]], …], "start": [8], "goal": [8], "goal_radius": ρ, "resolution": δ}
+
+Example:
+    >>> import numpy as np
+    >>> from lsd_envs.worlds.chain import ChainSpec, random_chain_world
+    >>> spec = random_chain_world(np.random.default_rng(0))
+    >>> spec.boxes.shape, spec.dim
+    ((10, 2, 3), 8)
+    >>> problem = spec.to_problem()
+    >>> problem.is_valid(np.stack([spec.start, spec.goal])).tolist()
+    [True, True]
+    >>> ChainSpec.from_dict(spec.to_dict()).to_dict() == spec.to_dict()
+    True
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from lsd_envs.collision import FCLCapsuleWorld
+from lsd_envs.kinematics import Chain
+from lsd_envs.worlds.double_integrator import json_array, json_number
+from planners.core.boxes import BoxObstacles
+from planners.core.connection import StraightLine
+from planners.core.geometry import segment_segment_distances
+from planners.core.goal import BallGoal
+from planners.core.motion import MotionValidator
+from planners.core.problem import PlanningProblem
+from planners.core.space import BoxStateSpace
+from planners.core.validation import RngLike, as_generator, positive
+from planners.errors import InvalidInput, ProblemFileError
+
+SYSTEM = "chain"
+DOF = 8
+AXES = tuple("zy" * (DOF // 2))
+BASE = (0.1, 0.5, 0.5)
+LINK_LENGTH = 0.1
+LINK_RADIUS = 0.02
+JOINT_LIMIT = np.pi / 2
+GOAL_RADIUS = 0.2
+RESOLUTION = 0.01
+WORKSPACE = ((0.0, 0.0, 0.0), (1.0, 1.0, 1.0))
+#: the JSON keys, in the order they are written
+KEYS = ("system", "dim", "bounds", "workspace", "base", "axes", "link_lengths", "link_radius", "boxes", "start", "goal",
+        "goal_radius", "resolution")
+
+
+class ChainValidity:
+    """Validity of chain configurations (n, L) -> (n,) bool; a picklable callable.
+
+    In order, each test only on the configurations still valid: every joint origin
+    ``radius`` inside the workspace (a capsule is the hull of its end balls, the
+    workspace is convex); non-adjacent links more than ``2 radius`` apart (exact
+    segment distances, numpy); every link capsule clear of the boxes
+    (:class:`~lsd_envs.collision.FCLCapsuleWorld`: a batched slab broad phase, then
+    FCL's broad-phase manager and narrow phase).
+
+    Args:
+        chain: the kinematics.
+        radius: the links' radius (the motion validator passes ``r + δ/2``).
+        workspace: ``(lo, hi)`` corners (3,).
+        boxes: (m, 2, 3) box corners.
+    """
+
+    def __init__(self, chain: Chain, radius: float, workspace, boxes):
+        self.chain = chain
+        self.radius = positive(radius, "link_radius")
+        ws = np.asarray(workspace, dtype=np.float64)
+        self.inner_lo = ws[0] + self.radius
+        self.inner_hi = ws[1] - self.radius
+        boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 2, 3)
+        self.fcl = FCLCapsuleWorld(boxes[:, 0], boxes[:, 1], self.radius)
+        self.pairs = chain.non_adjacent_pairs()
+
+    def __call__(self, q) -> np.ndarray:
+        pos = self.chain.forward(q)
+        ok = np.all((pos >= self.inner_lo) & (pos <= self.inner_hi), axis=(1, 2))
+        idx = np.flatnonzero(ok)
+        if idx.size and len(self.pairs):
+            p = pos[idx]
+            i, j = self.pairs[:, 0], self.pairs[:, 1]
+            gap = segment_segment_distances(p[:, i].reshape(-1, 3), p[:, i + 1].reshape(-1, 3),
+                                            p[:, j].reshape(-1, 3), p[:, j + 1].reshape(-1, 3))
+            ok[idx] = np.all(gap.reshape(idx.size, -1) > 2 * self.radius, axis=1)
+        idx = np.flatnonzero(ok)
+        if idx.size:
+            p = pos[idx]
+            free = self.fcl.capsules_free(p[:, :-1].reshape(-1, 3), p[:, 1:].reshape(-1, 3))
+            ok[idx] = free.reshape(idx.size, self.chain.dof).all(axis=1)
+        return ok
+
+    def warm_up(self) -> None:
+        self.fcl.warm_up()
+
+
+class ChainMotionValidator(MotionValidator):
+    """Conservative check of straight joint-space motions (see the module docstring).
+
+    An edge ``a -> b`` is checked at ``ceil(Σ_i |b_i − a_i| R_i / δ)`` + 1 evenly
+    spaced configurations, ends included, with :class:`ChainValidity` at radius
+    ``r + δ/2``. ``resolution`` (what conformance suites re-check 10× finer) is the
+    joint-space step ``δ / ‖R‖₂`` that moves no link point farther than δ.
+
+    Args:
+        chain: the kinematics.
+        radius: the links' true radius r.
+        workspace, boxes: as :class:`ChainValidity`.
+        resolution: δ, the largest workspace displacement of any link point between checks.
+    """
+
+    def __init__(self, chain: Chain, radius: float, workspace, boxes, resolution: float = RESOLUTION):
+        super().__init__()
+        self.chain = chain
+        self.workspace_resolution = positive(resolution, "resolution")
+        self.validity = ChainValidity(chain, radius + 0.5 * self.workspace_resolution, workspace, boxes)
+        self.resolution = self.workspace_resolution / float(np.linalg.norm(chain.reach()))
+
+    def steps(self, a, b) -> np.ndarray:
+        """Number of intervals each edge is checked in: (m,) int >= 1."""
+        bound = self.chain.displacement_bound(np.asarray(b, dtype=np.float64) - np.asarray(a, dtype=np.float64))
+        return np.maximum(np.ceil(bound / self.workspace_resolution).astype(np.int64), 1)
+
+    def check_motions(self, a, b) -> np.ndarray:
+        a = np.asarray(a, dtype=np.float64)
+        b = np.asarray(b, dtype=np.float64)
+        m = a.shape[0]
+        self.edges_checked += m
+        if m == 0:
+            return np.ones(0, dtype=bool)
+        steps = self.steps(a, b)
+        ok = np.ones(m, dtype=bool)
+        # coarse to fine: every 2^L-th configuration (and the ends) first, then the ones halfway between, ...
+        # so that most colliding edges are dropped after a few checks; each configuration is checked once
+        stride = 1 << int(np.ceil(np.log2(max(int(steps.max()), 1))))
+        first = True
+        while stride >= 1 and ok.any():
+            live = np.flatnonzero(ok)
+            n_k = steps[live] // stride + 1 if first else (steps[live] + stride - 1) // (2 * stride)
+            edge = np.repeat(live, n_k)
+            starts = np.zeros(live.size + 1, dtype=np.int64)
+            np.cumsum(n_k, out=starts[1:])
+            rank = np.arange(edge.size) - np.repeat(starts[:-1], n_k)
+            k = rank * stride if first else (2 * rank + 1) * stride
+            if first:  # the far end, when the stride does not land on it
+                ends = live[steps[live] % stride != 0]
+                edge = np.concatenate([edge, ends])
+                k = np.concatenate([k, steps[ends]])
+            t = (k / steps[edge])[:, None]
+            bad = ~self.validity(a[edge] + t * (b[edge] - a[edge]))
+            ok[edge[bad]] = False
+            stride //= 2
+            first = False
+        return ok
+
+    def warm_up(self) -> None:
+        self.validity.warm_up()
+
+
+@dataclass
+class ChainSpec:
+    """A chain problem as plain arrays (what the JSON file holds); field names are the JSON keys."""
+
+    bounds: np.ndarray
+    workspace: np.ndarray
+    base: np.ndarray
+    axes: tuple
+    link_lengths: np.ndarray
+    link_radius: float
+    boxes: np.ndarray
+    start: np.ndarray
+    goal: np.ndarray
+    goal_radius: float = GOAL_RADIUS
+    resolution: float = RESOLUTION
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def dim(self) -> int:
+        return len(self.axes)
+
+    def chain(self) -> Chain:
+        return Chain(self.base, self.axes, self.link_lengths)
+
+    def validity(self, margin: float = 0.0) -> ChainValidity:
+        """The exact validity checker (links ``margin`` thicker when > 0)."""
+        return ChainValidity(self.chain(), self.link_radius + margin, self.workspace, self.boxes)
+
+    def to_problem(self, name: str = "Chain") -> PlanningProblem:
+        """The :class:`PlanningProblem`: joint limits, FCL validity, conservative motions, straight lines."""
+        chain = self.chain()
+        space = BoxStateSpace(self.bounds[0], self.bounds[1], names=[f"q{i + 1}" for i in range(self.dim)])
+        motion = ChainMotionValidator(chain, self.link_radius, self.workspace, self.boxes, self.resolution)
+        box_obs = BoxObstacles(self.boxes[:, 0], self.boxes[:, 1]) if len(self.boxes) else BoxObstacles(
+            np.zeros((0, 3)), np.zeros((0, 3)))
+        cond = {"start": self.start.copy(), "goal": self.goal.copy(), "goal_radius": np.array([self.goal_radius]),
+                "boxes": self.boxes.copy(),
+                "occupancy": box_obs.occupancy_grid(self.workspace[0], self.workspace[1], 11)}
+        problem = PlanningProblem(space, self.validity(), motion, StraightLine(self.dim), self.start,
+                                  BallGoal(self.goal, self.goal_radius), conditioning=cond, name=name)
+        problem.scene = {"kind": SYSTEM, "chain": chain, "radius": self.link_radius,
+                         "workspace": self.workspace, "boxes": self.boxes}
+        return problem
+
+    def to_dict(self) -> dict:
+        out: dict[str, Any] = {
+            "system": SYSTEM,
+            "dim": self.dim,
+            "bounds": np.asarray(self.bounds, dtype=float).tolist(),
+            "workspace": np.asarray(self.workspace, dtype=float).tolist(),
+            "base": np.asarray(self.base, dtype=float).tolist(),
+            "axes": list(self.axes),
+            "link_lengths": np.asarray(self.link_lengths, dtype=float).tolist(),
+            "link_radius": float(self.link_radius),
+            "boxes": [[b[0].tolist(), b[1].tolist()] for b in np.asarray(self.boxes, dtype=float)],
+            "start": np.asarray(self.start, dtype=float).tolist(),
+            "goal": np.asarray(self.goal, dtype=float).tolist(),
+            "goal_radius": float(self.goal_radius),
+            "resolution": float(self.resolution),
+        }
+        out.update(self.extra)
+        return out
+
+    @classmethod
+    def from_dict(cls, data: Any, path: str | None = None) -> ChainSpec:
+        """Parse and validate a chain problem's JSON object.
+
+        Raises:
+            ProblemFileError: a missing field, or a field of the wrong form or dimension
+                (the message names the field, what was expected and the value).
+        """
+        if not isinstance(data, dict):
+            raise ProblemFileError("problem", "a JSON object", type(data).__name__, path)
+        if data.get("system") != SYSTEM:
+            raise ProblemFileError("system", f"'{SYSTEM}'", data.get("system"), path)
+        for key in KEYS:
+            if key not in data and key != "resolution":
+                raise ProblemFileError(key, "this field to be present", f"keys {sorted(data)}", path)
+        axes = data["axes"]
+        if not isinstance(axes, list) or not axes or any(a not in ("x", "y", "z") for a in axes):
+            raise ProblemFileError("axes", 'a list of "x", "y" or "z", one per joint', axes, path)
+        d = len(axes)
+        dim = data["dim"]
+        if isinstance(dim, bool) or dim != d:
+            raise ProblemFileError("dim", f"the number of axes ({d})", dim, path)
+        bounds = json_array(data["bounds"], (2, d), "bounds", path)
+        if np.any(bounds[1] <= bounds[0]):
+            raise ProblemFileError("bounds", "high > low for every joint", data["bounds"], path)
+        workspace = json_array(data["workspace"], (2, 3), "workspace", path)
+        if np.any(workspace[1] <= workspace[0]):
+            raise ProblemFileError("workspace", "high > low in x, y and z", data["workspace"], path)
+        base = json_array(data["base"], (3,), "base", path)
+        lengths = json_array(data["link_lengths"], (d,), "link_lengths", path)
+        if np.any(lengths <= 0):
+            raise ProblemFileError("link_lengths", "lengths > 0", data["link_lengths"], path)
+        radius = json_number(data, "link_radius", path)
+        raw_boxes = data["boxes"]
+        if not isinstance(raw_boxes, list):
+            raise ProblemFileError("boxes", "a list of [[lo3], [hi3]] pairs", raw_boxes, path)
+        boxes = np.zeros((len(raw_boxes), 2, 3))
+        for i, box in enumerate(raw_boxes):
+            boxes[i] = json_array(box, (2, 3), f"boxes[{i}]", path)
+            if np.any(boxes[i, 1] < boxes[i, 0]):
+                raise ProblemFileError(f"boxes[{i}]", "hi >= lo in every coordinate", box, path)
+        start = json_array(data["start"], (d,), "start", path)
+        goal = json_array(data["goal"], (d,), "goal", path)
+        goal_radius = json_number(data, "goal_radius", path)
+        resolution = json_number(data, "resolution", path, RESOLUTION)
+        extra = {k: v for k, v in data.items() if k not in KEYS}
+        return cls(bounds, workspace, base, tuple(axes), lengths, radius, boxes, start, goal, goal_radius, resolution,
+                   extra)
+
+
+def random_chain_world(rng: RngLike = None, n_boxes: int = 10, side_range=(0.1, 0.25), goal_radius: float = GOAL_RADIUS,
+                       clearance: float = 0.02, min_start_goal_distance: float = 1.0, resolution: float = RESOLUTION,
+                       max_tries: int = 1000) -> ChainSpec:
+    """Draw a chain problem; see the module docstring for the distribution.
+
+    Raises:
+        InvalidInput: a bad parameter, or no valid start/goal pair in ``max_tries`` batches.
+    """
+    lo_side, hi_side = side_range
+    if not 0 < lo_side <= hi_side < 1:
+        raise InvalidInput("side_range", "0 < low <= high < 1", side_range)
+    if clearance < 0.5 * resolution:
+        raise InvalidInput("clearance", f"at least resolution / 2 = {0.5 * resolution} (starts must connect)",
+                           clearance)
+    gen = as_generator(rng)
+    base = np.array(BASE)
+    keep_free = LINK_LENGTH + LINK_RADIUS + clearance
+    boxes = np.zeros((int(n_boxes), 2, 3))
+    for i in range(int(n_boxes)):
+        for _ in range(max_tries):
+            side = gen.uniform(lo_side, hi_side)
+            lower = gen.random(3) * (1.0 - side)
+            gap = np.maximum(np.maximum(lower - base, base - (lower + side)), 0.0)
+            if np.linalg.norm(gap) > keep_free:
+                boxes[i] = lower, lower + side
+                break
+        else:
+            raise InvalidInput("random_chain_world", "a box clear of the base link", f"none in {max_tries} draws")
+    spec = ChainSpec(np.array([[-JOINT_LIMIT] * DOF, [JOINT_LIMIT] * DOF]), np.array(WORKSPACE), base, AXES,
+                     np.full(DOF, LINK_LENGTH), LINK_RADIUS, boxes, np.zeros(DOF), np.zeros(DOF), float(goal_radius),
+                     float(resolution))
+    safe = spec.validity(margin=clearance)
+    start = None
+    for _ in range(max_tries):
+        cand = gen.uniform(-JOINT_LIMIT, JOINT_LIMIT, size=(64, DOF))
+        good = cand[safe(cand)]
+        if start is None and len(good):
+            start, good = good[0], good[1:]
+        if start is not None and len(good):
+            far = good[np.linalg.norm(good - start, axis=1) >= min_start_goal_distance]
+            if len(far):
+                spec.start, spec.goal = start, far[0]
+                return spec
+    raise InvalidInput("random_chain_world", "a valid start/goal pair", f"none in {max_tries * 64} draws")

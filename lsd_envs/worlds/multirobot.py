@@ -1,0 +1,187 @@
+"""Three disc robots planned jointly in [0, 1]² among boxes (the paper's "Iterative Training of CVAE").
+
+Three discs of radius ``robot_radius`` (0.04) in the workspace [0, 1]² with 6
+random boxes (sides U[0.1, 0.25], lower corners uniform so they lie inside it,
+they may overlap). The state is ``(x1, y1, x2, y2, x3, y3)``; start and goal
+positions are uniform with every disc ``clearance`` (0.01) clear of the boxes,
+the bounds and the other discs, each robot's goal at least
+``min_start_goal_distance`` (0.3) from its start. Connections are joint straight
+lines (every robot moves at once, linearly in time), checked exactly
+(:class:`~planners.core.discs.DiscRobotsMotionValidator`). Cost: joint-space
+path length; goal: every robot within ``goal_radius`` (0.05) of its own goal.
+
+**JSON** (other keys kept on a round-trip)::
+
+    {"system": "multirobot", "robots": 3, "dim": 6, "workspace": [[0,0],[1,1]], "robot_radius": r,
+     "boxes": [[[lo2],[hi2]], …], "start": [6], "goal": [6], "goal_radius": ρ}
+
+Example:
+    >>> import numpy as np
+    >>> from lsd_envs.worlds.multirobot import MultiRobotSpec, random_multirobot_world
+    >>> spec = random_multirobot_world(np.random.default_rng(0))
+    >>> spec.boxes.shape, spec.dim
+    ((6, 2, 2), 6)
+    >>> problem = spec.to_problem()
+    >>> problem.is_valid(np.stack([spec.start, spec.goal])).tolist()
+    [True, True]
+    >>> MultiRobotSpec.from_dict(spec.to_dict()).to_dict() == spec.to_dict()
+    True
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from lsd_envs.worlds.double_integrator import json_array, json_number
+from planners.core.boxes import BoxObstacles
+from planners.core.connection import StraightLine
+from planners.core.discs import DiscRobots, DiscRobotsMotionValidator, RobotBallsGoal
+from planners.core.problem import PlanningProblem
+from planners.core.space import BoxStateSpace
+from planners.core.validation import RngLike, as_generator
+from planners.errors import InvalidInput, ProblemFileError
+
+SYSTEM = "multirobot"
+ROBOTS = 3
+ROBOT_RADIUS = 0.04
+GOAL_RADIUS = 0.05
+WORKSPACE = ((0.0, 0.0), (1.0, 1.0))
+#: the JSON keys, in the order they are written
+KEYS = ("system", "robots", "dim", "workspace", "robot_radius", "boxes", "start", "goal", "goal_radius")
+
+
+@dataclass
+class MultiRobotSpec:
+    """A multi-robot problem as plain arrays (what the JSON file holds); field names are the JSON keys."""
+
+    robots: int
+    workspace: np.ndarray
+    robot_radius: float
+    boxes: np.ndarray
+    start: np.ndarray
+    goal: np.ndarray
+    goal_radius: float = GOAL_RADIUS
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def dim(self) -> int:
+        return 2 * self.robots
+
+    def discs(self) -> DiscRobots:
+        """The robots' validity checker (exact)."""
+        return DiscRobots(self.robots, self.robot_radius, self.workspace[0], self.workspace[1], self.box_obstacles())
+
+    def box_obstacles(self) -> BoxObstacles:
+        if len(self.boxes):
+            return BoxObstacles(self.boxes[:, 0], self.boxes[:, 1])
+        return BoxObstacles(np.zeros((0, 2)), np.zeros((0, 2)))
+
+    def to_problem(self, name: str = "MultiRobot") -> PlanningProblem:
+        """The :class:`PlanningProblem`: joint positions, exact disc checks, straight lines, per-robot goal discs."""
+        discs = self.discs()
+        lo = np.tile(self.workspace[0], self.robots)
+        hi = np.tile(self.workspace[1], self.robots)
+        names = [f"{c}{i + 1}" for i in range(self.robots) for c in "xy"]
+        occupancy = self.box_obstacles().occupancy_grid(self.workspace[0], self.workspace[1], 11)
+        cond = {"start": self.start.copy(), "goal": self.goal.copy(), "goal_radius": np.array([self.goal_radius]),
+                "boxes": self.boxes.copy(), "occupancy": occupancy}
+        problem = PlanningProblem(BoxStateSpace(lo, hi, names=names), discs, DiscRobotsMotionValidator(discs),
+                                  StraightLine(self.dim), self.start,
+                                  RobotBallsGoal(self.goal, self.goal_radius, self.robots), conditioning=cond, name=name)
+        problem.scene = {"kind": SYSTEM, "robots": self.robots, "radius": self.robot_radius,
+                         "workspace": self.workspace, "boxes": self.boxes}
+        return problem
+
+    def to_dict(self) -> dict:
+        out: dict[str, Any] = {
+            "system": SYSTEM,
+            "robots": int(self.robots),
+            "dim": self.dim,
+            "workspace": np.asarray(self.workspace, dtype=float).tolist(),
+            "robot_radius": float(self.robot_radius),
+            "boxes": [[b[0].tolist(), b[1].tolist()] for b in np.asarray(self.boxes, dtype=float)],
+            "start": np.asarray(self.start, dtype=float).tolist(),
+            "goal": np.asarray(self.goal, dtype=float).tolist(),
+            "goal_radius": float(self.goal_radius),
+        }
+        out.update(self.extra)
+        return out
+
+    @classmethod
+    def from_dict(cls, data: Any, path: str | None = None) -> MultiRobotSpec:
+        """Parse and validate a multi-robot problem's JSON object.
+
+        Raises:
+            ProblemFileError: a missing field, or a field of the wrong form or dimension
+                (the message names the field, what was expected and the value).
+        """
+        if not isinstance(data, dict):
+            raise ProblemFileError("problem", "a JSON object", type(data).__name__, path)
+        if data.get("system") != SYSTEM:
+            raise ProblemFileError("system", f"'{SYSTEM}'", data.get("system"), path)
+        for key in KEYS:
+            if key not in data:
+                raise ProblemFileError(key, "this field to be present", f"keys {sorted(data)}", path)
+        robots = data["robots"]
+        if isinstance(robots, bool) or not isinstance(robots, int) or robots < 1:
+            raise ProblemFileError("robots", "an integer >= 1", robots, path)
+        dim = data["dim"]
+        if isinstance(dim, bool) or dim != 2 * robots:
+            raise ProblemFileError("dim", f"2 × robots = {2 * robots}", dim, path)
+        workspace = json_array(data["workspace"], (2, 2), "workspace", path)
+        if np.any(workspace[1] <= workspace[0]):
+            raise ProblemFileError("workspace", "high > low in x and y", data["workspace"], path)
+        radius = json_number(data, "robot_radius", path)
+        if np.any(workspace[1] - workspace[0] <= 2 * radius):
+            raise ProblemFileError("robot_radius", "a radius whose disc fits the workspace", radius, path)
+        raw_boxes = data["boxes"]
+        if not isinstance(raw_boxes, list):
+            raise ProblemFileError("boxes", "a list of [[lo2], [hi2]] pairs", raw_boxes, path)
+        boxes = np.zeros((len(raw_boxes), 2, 2))
+        for i, box in enumerate(raw_boxes):
+            boxes[i] = json_array(box, (2, 2), f"boxes[{i}]", path)
+            if np.any(boxes[i, 1] < boxes[i, 0]):
+                raise ProblemFileError(f"boxes[{i}]", "hi >= lo in every coordinate", box, path)
+        start = json_array(data["start"], (2 * robots,), "start", path)
+        goal = json_array(data["goal"], (2 * robots,), "goal", path)
+        goal_radius = json_number(data, "goal_radius", path)
+        extra = {k: v for k, v in data.items() if k not in KEYS}
+        return cls(robots, workspace, radius, boxes, start, goal, goal_radius, extra)
+
+
+def random_multirobot_world(rng: RngLike = None, robots: int = ROBOTS, n_boxes: int = 6, side_range=(0.1, 0.25),
+                            robot_radius: float = ROBOT_RADIUS, goal_radius: float = GOAL_RADIUS,
+                            clearance: float = 0.01, min_start_goal_distance: float = 0.3,
+                            max_tries: int = 1000) -> MultiRobotSpec:
+    """Draw a multi-robot problem; see the module docstring for the distribution.
+
+    Raises:
+        InvalidInput: a bad parameter, or no valid start/goal in ``max_tries`` batches.
+    """
+    lo_side, hi_side = side_range
+    if not 0 < lo_side <= hi_side < 1:
+        raise InvalidInput("side_range", "0 < low <= high < 1", side_range)
+    gen = as_generator(rng)
+    sides = gen.uniform(lo_side, hi_side, size=int(n_boxes))
+    lower = gen.random((int(n_boxes), 2)) * (1.0 - sides[:, None])
+    boxes = np.stack([lower, lower + sides[:, None]], axis=1)
+    ws = np.array(WORKSPACE)
+    spec = MultiRobotSpec(int(robots), ws, float(robot_radius), boxes, np.zeros(2 * robots), np.zeros(2 * robots),
+                          float(goal_radius))
+    safe = DiscRobots(int(robots), robot_radius + clearance, ws[0], ws[1], spec.box_obstacles())
+    found: list[np.ndarray] = []
+    for _ in range(max_tries):
+        cand = gen.random((256, 2 * robots))
+        good = cand[safe(cand)]
+        for state in good:
+            if not found:
+                found.append(state)
+                continue
+            far = np.linalg.norm((state - found[0]).reshape(robots, 2), axis=1) >= min_start_goal_distance
+            if far.all():
+                spec.start, spec.goal = found[0], state
+                return spec
+    raise InvalidInput("random_multirobot_world", "a valid start/goal pair", f"none in {max_tries * 256} draws")
