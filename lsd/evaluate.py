@@ -37,6 +37,7 @@ from lsd.jobs import JobInterrupted, JobRunner
 from lsd.outputs import check_output_dir
 from lsd.plots import plot_convergence
 from lsd.results import add_normalized_cost, read_results, summary_markdown, write_results
+from lsd.rl.evaluation import check_rl, rl_rows, rollout_policy
 from lsd.seeding import evaluation_run_seed
 from lsd_envs.registration import ENVS, make_env
 from lsd_envs.worlds.problem_io import write_json_atomic
@@ -68,6 +69,9 @@ class EvalConfig:
         torch_threads: torch threads per process for the decoder (default 1: small
             batches decode ~50x faster on one thread than on two busy ones; parallelism
             comes from ``workers``).
+        rl: RL policy folders and reference controllers (``controller:straight``,
+            ``controller:random``): one rollout row per problem each (:mod:`lsd.rl.evaluation`);
+            ``rl-rollouts:λ`` rolls out the first policy folder.
     """
 
     env_id: str
@@ -83,6 +87,7 @@ class EvalConfig:
     time_limit: float | None = None
     env_kwargs: dict = field(default_factory=dict)
     torch_threads: int = 1
+    rl: list[str] = field(default_factory=list)
 
     def __post_init__(self) -> None:
         if self.env_id not in ENVS:
@@ -95,6 +100,9 @@ class EvalConfig:
             raise InvalidInput("samplers", "distinct samplers", self.samplers)
         if any(s.learned for s in specs) and not self.model:
             raise InvalidInput("model", "a model directory (a learned sampler is requested)", None)
+        self.rl = list(self.rl)
+        if any(s.needs_policy for s in specs) and not any(not r.startswith("controller:") for r in self.rl):
+            raise InvalidInput("rl", "a policy folder (an rl-rollouts sampler is requested)", self.rl)
         self.budgets = list(self.budgets)
         if not self.budgets or any(isinstance(b, bool) or not isinstance(b, (int, np.integer)) or b < 1
                                    for b in self.budgets):
@@ -122,7 +130,8 @@ class EvalConfig:
 
     def record(self) -> dict:
         """What defines the evaluation's results (``eval_config.json``): everything but where and how fast."""
-        return {k: v for k, v in asdict(self).items() if k not in ("workers", "out", "torch_threads")}
+        return {k: v for k, v in asdict(self).items() if k not in ("workers", "out", "torch_threads")
+                and not (k == "rl" and not v)}
 
 
 def read_problem_file(path) -> list[dict]:
@@ -160,8 +169,11 @@ def evaluate_problem(task: dict) -> list[dict]:
         spec = SamplerSpec.parse(text, field="samplers")
         for j, n in enumerate(task["budgets"]):
             seed = evaluation_run_seed(task["seed"], j)
+            policy, policy_env = (rollout_policy(task["rl"], task["env_id"], base.problem_dict())
+                                  if spec.needs_policy else (None, None))
             sampler = make_sampler(spec, problem, seed=seed, model=model,
-                                   conditioning=base.conditioning_vector() if spec.learned else None)
+                                   conditioning=base.conditioning_vector() if spec.learned else None,
+                                   policy=policy, policy_env=policy_env)
             result = cls(problem, sampler, seed=seed).solve(n_samples=n, time_limit=task.get("time_limit"))
             learned = getattr(sampler, "primary", None)
             rows.append({
@@ -172,6 +184,9 @@ def evaluate_problem(task: dict) -> list[dict]:
                 "n_used": int(result.n_used),
                 "rejection_rate": float(learned.rejection_rate) if hasattr(learned, "rejection_rate") else math.nan,
             })
+    if task.get("rl"):
+        rows.extend(rl_rows(task["rl"], task["env_id"], seed=task["seed"], index=task["index"],
+                            problem=base.problem_dict()))
     env.close()
     return rows
 
@@ -225,12 +240,14 @@ def _evaluate(config: EvalConfig, specs, out: Path, parts: Path, progress: bool,
             p.unlink()
     if config.model:
         check_model_dir(config.model, config.env_id, config.env_kwargs, config.first_seed)
+    if config.rl:
+        check_rl(config.rl, config.env_id)
     problems = read_problem_file(config.problem_file) if config.problem_file else None
     write_json_atomic(cfg_path, record)
     count = len(problems) if problems is not None else config.problems
     tasks = [{"index": i, "seed": config.first_seed + i, "env_id": config.env_id, "samplers": [s.text for s in specs],
               "budgets": [int(b) for b in config.budgets], "planner": config.planner, "model": config.model,
-              "time_limit": config.time_limit, "env_kwargs": config.env_kwargs,
+              "time_limit": config.time_limit, "env_kwargs": config.env_kwargs, "rl": config.rl,
               "problem_json": problems[i] if problems is not None else None}
              for i in range(count) if not _part_done(parts, i)]
     runner = JobRunner(workers=config.workers, progress=progress, desc=f"evaluate {config.env_id}",

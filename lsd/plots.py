@@ -1,6 +1,9 @@
 """Convergence figures in the style of the paper: success rate and normalized cost,
 against the number of samples and against wall time (median per budget).
 
+RL rollouts (rows with ``n_samples`` = 0, :mod:`lsd.rl`) draw no samples: they
+are a dashed level against samples and a star against time.
+
 Lines are means; the success band is ± one standard error, the cost band the
 25–75% quantiles over solved problems (normalized cost is >= 1, so a ± std band
 would dip below the floor).
@@ -54,6 +57,11 @@ def plot_convergence(rows: list[dict], out=None, title: str | None = None) -> Fi
     for i, s in enumerate(samplers):
         d = _series(rows, s)
         color = f"C{i}"
+        if d["n"].size and np.all(d["n"] == 0):  # RL rollouts (N = 0): a level against samples, a point against time
+            for row, key in ((0, "succ"), (1, "cost")):
+                axes[row, 0].axhline(d[key][0], color=color, ls="--", lw=1.2, label=s)
+                axes[row, 1].plot(d["t"], d[key], "*", ms=9, color=color, label=s)
+            continue
         for col, x in ((0, d["n"]), (1, d["t"])):
             ax = axes[0, col]
             ax.plot(x, d["succ"], "-o", ms=3, color=color, label=s)

@@ -5,7 +5,10 @@ Spec grammar (as ``lsd evaluate --samplers`` and ``lsd generate --sampler`` spel
 * ``uniform``, ``hybrid`` — the torch-free samplers of :data:`planners.samplers.registry.SAMPLERS`;
 * ``learned:λ[:decay]`` — the λ-mixture of the learned (CVAE) sampler and uniform
   samples (``learned`` alone is λ = 0.5; ``decay`` makes λ shrink per call), built by
-  :meth:`planners.samplers.MixtureSampler.with_uniform`.
+  :meth:`planners.samplers.MixtureSampler.with_uniform`;
+* ``rl-rollouts:λ`` — the λ-mixture of states from noisy rollouts of an RL policy
+  from the start (:class:`~wrappers.rollout_sampler.RolloutSampler`) and uniform
+  samples (the caller gives the policy and an env for the problem).
 
 :func:`check_model_for_env` is the one compatibility check between a model and an
 env (env id, conditioning size, state dimension); every loader of a model calls it.
@@ -32,6 +35,7 @@ __all__ = ["SamplerSpec", "cached_model", "check_model_dir", "check_model_for_en
 
 #: spec kinds beyond the torch-free registry
 _LEARNED = "learned"
+_ROLLOUTS = "rl-rollouts"
 
 
 @dataclass(frozen=True)
@@ -61,12 +65,25 @@ class SamplerSpec:
             if not 0.0 <= lam <= 1.0 or not 0.0 < decay <= 1.0:
                 raise InvalidInput(field, "learned:λ with λ in [0, 1] (and decay in (0, 1])", text)
             return cls(text.strip(), kind, lam, decay)
-        raise InvalidInput(field, f"one of {', '.join(SAMPLERS)} or learned[:λ[:decay]]", text)
+        if kind == _ROLLOUTS and len(parts) <= 2:
+            try:
+                lam = float(parts[1]) if len(parts) > 1 else 0.5
+            except ValueError:
+                raise InvalidInput(field, "rl-rollouts:λ with a number λ", text) from None
+            if not 0.0 <= lam <= 1.0:
+                raise InvalidInput(field, "rl-rollouts:λ with λ in [0, 1]", text)
+            return cls(text.strip(), kind, lam)
+        raise InvalidInput(field, f"one of {', '.join(SAMPLERS)}, learned[:λ[:decay]] or rl-rollouts:λ", text)
 
     @property
     def learned(self) -> bool:
         """Whether the spec needs a trained model."""
         return self.kind == _LEARNED
+
+    @property
+    def needs_policy(self) -> bool:
+        """Whether the spec needs an RL policy (``rl-rollouts:λ``)."""
+        return self.kind == _ROLLOUTS
 
 
 _MODEL_CACHE: dict[str, tuple] = {}
@@ -140,7 +157,8 @@ def check_model_dir(model_dir, env_id: str, env_kwargs: dict | None = None, seed
     return meta
 
 
-def make_sampler(spec, problem, *, seed: int | None = 0, model=None, conditioning=None, dependent: int | None = None):
+def make_sampler(spec, problem, *, seed: int | None = 0, model=None, conditioning=None, dependent: int | None = None,
+                 policy=None, policy_env=None):
     """The sampler ``spec`` names, for ``problem``.
 
     Args:
@@ -150,11 +168,21 @@ def make_sampler(spec, problem, *, seed: int | None = 0, model=None, conditionin
         model: for ``learned``: a CVAE or a model folder (loaded once per process).
         conditioning: for ``learned``: the problem's conditioning vector.
         dependent: states per model row (default ``model.x_dim // problem.dim``).
+        policy: for ``rl-rollouts``: ``policy(obs) -> action``.
+        policy_env: for ``rl-rollouts``: an env holding ``problem``, with the observations ``policy`` reads.
 
     Raises:
-        InvalidInput: a bad spec, or a learned spec without model or conditioning.
+        InvalidInput: a bad spec, a learned spec without model or conditioning, or
+            ``rl-rollouts`` without policy or env.
     """
     spec = spec if isinstance(spec, SamplerSpec) else SamplerSpec.parse(spec)
+    if spec.needs_policy:
+        if policy is None or policy_env is None:
+            raise InvalidInput("policy", f"an RL policy and its env (sampler {spec.text!r} rolls a policy out)", None)
+        from wrappers.rollout_sampler import RolloutSampler
+
+        rollouts = RolloutSampler(problem, policy_env, policy, rng=seed)
+        return MixtureSampler.with_uniform(rollouts, problem, lam=spec.lam, seed=seed)
     if not spec.learned:
         return SAMPLERS[spec.kind](problem, rng=seed)
     if model is None:

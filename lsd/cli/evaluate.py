@@ -6,6 +6,8 @@ import argparse
 
 from lsd.cli.common import int_list, names_list
 from lsd.evaluate import EvalConfig, run_evaluation
+from lsd.ompl_db import write_ompl_db
+from lsd.outputs import check_output_file
 from lsd.results import summary_markdown
 from planners.registry import PLANNERS
 
@@ -28,14 +30,24 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--out", required=True, help="output directory (results.csv, summary.md, convergence.png)")
     parser.add_argument("--overwrite", action="store_true", help="discard finished work in --out and start again")
     parser.add_argument("--quiet", action="store_true", help="no progress bar")
+    parser.add_argument("--ompl-db", metavar="FILE", default=None,
+                        help="also write the runs as OMPL's benchmark database (SQLite; Planner Arena opens it)")
+    parser.add_argument("--rl", action="append", default=[], metavar="DIR",
+                        help="an RL policy folder (policy.safetensors + config.json) or controller:straight / "
+                             "controller:random: one rollout row per problem (sampler rl:<algo>, N = 0); "
+                             "repeatable; rl-rollouts:λ samplers roll out the first policy folder")
 
 
 def run(args) -> int:
     config = EvalConfig(env_id=args.env, samplers=names_list(args.samplers, "--samplers"),
                         budgets=int_list(args.samples, "--samples"), problems=args.problems, planner=args.planner,
                         first_seed=args.first_seed, problem_file=args.problem_file, model=args.model,
-                        workers=args.workers, out=args.out, time_limit=args.time_limit)
+                        workers=args.workers, out=args.out, time_limit=args.time_limit, rl=args.rl)
+    ompl_db = check_output_file(args.ompl_db, "--ompl-db") if args.ompl_db else None
     rows = run_evaluation(config, progress=not args.quiet, overwrite=args.overwrite)
+    if ompl_db is not None:
+        write_ompl_db(ompl_db, rows, config.record())
+        print(f"wrote {ompl_db} (OMPL benchmark database)")
     print(summary_markdown(rows, config))
     print(f"wrote {args.out}/results.csv, {args.out}/summary.md, {args.out}/convergence.png")
     return 0

@@ -1,0 +1,78 @@
+"""What ``lsd evaluate`` needs from the RL baseline: ``--rl`` rows and the ``rl-rollouts:λ`` sampler's inputs.
+
+``--rl`` takes a policy folder (``policy.safetensors`` + ``config.json``) or a
+reference controller (``controller:straight``, ``controller:random``); each adds
+one row per problem with ``sampler`` = ``rl:<algo>`` (or the controller's name)
+and ``n_samples`` = 0 (:func:`lsd.rl.rollout.rollout_row`). The
+``rl-rollouts:λ`` sampler rolls out the first policy folder of ``--rl``.
+
+Example:
+    >>> from lsd.rl.evaluation import check_rl, rl_rows
+    >>> check_rl(["controller:straight"], "lsd/Geometric2D-v0")
+    ['controller:straight']
+    >>> [r["sampler"] for r in rl_rows(["controller:straight"], "lsd/Geometric2D-v0", seed=100000, index=0)]
+    ['controller:straight']
+"""
+
+from __future__ import annotations
+
+from lsd.rl.controllers import CONTROLLERS, make_controller
+from lsd.rl.envs import make_rl_env
+from lsd.rl.policy import Policy, load_policy
+from lsd.rl.rollout import rollout_row
+from planners.errors import InvalidInput, ModelFileError
+
+__all__ = ["actor", "check_rl", "rl_rows", "rollout_policy"]
+
+_POLICIES: dict[str, Policy] = {}
+
+
+def actor(spec: str):
+    """The controller ``spec`` names, or the policy in folder ``spec`` (loaded once per process)."""
+    if spec.startswith("controller:"):
+        return make_controller(spec)
+    if spec not in _POLICIES:
+        _POLICIES[spec] = load_policy(spec)
+    return _POLICIES[spec]
+
+
+def check_rl(specs, env_id: str) -> list[str]:
+    """Check ``--rl`` values against ``env_id`` (loadable, for that env, distinct labels); returns their labels.
+
+    Raises:
+        InvalidInput: an unknown controller or two entries with the same label.
+        ModelFileError: a pickle, a missing or corrupt policy, or one trained on another env.
+    """
+    labels = []
+    for spec in specs:
+        if not isinstance(spec, str):
+            raise InvalidInput("rl", "policy folders or controller names", spec)
+        if spec.startswith("controller:") and spec not in CONTROLLERS:
+            raise InvalidInput("rl", f"a policy folder or one of {sorted(CONTROLLERS)}", spec)
+        a = actor(spec)
+        if isinstance(a, Policy) and a.env_id != env_id:
+            raise ModelFileError(f"{spec}: a policy for {a.env_id}, not for {env_id}")
+        labels.append(a.label)
+    if len(set(labels)) != len(labels):
+        raise InvalidInput("rl", "entries with distinct labels (rl:<algo> per policy)", labels)
+    return labels
+
+
+def rl_rows(specs, env_id: str, *, seed: int, index: int, problem: dict | None = None) -> list[dict]:
+    """One rollout row per ``--rl`` entry on the problem of ``seed`` (or ``problem``)."""
+    return [rollout_row(actor(s), env_id, seed=seed, index=index, problem=problem) for s in specs]
+
+
+def rollout_policy(specs, env_id: str, problem: dict):
+    """``(policy, env)`` for ``rl-rollouts:λ``: the first policy folder of ``specs`` and an env holding ``problem``.
+
+    Raises:
+        InvalidInput: no policy folder among ``specs``.
+    """
+    folders = [s for s in specs if not s.startswith("controller:")]
+    if not folders:
+        raise InvalidInput("rl", "a policy folder (the rl-rollouts sampler rolls it out)", list(specs))
+    policy = actor(folders[0])
+    env = make_rl_env(env_id, policy.env_kwargs, policy.obs_keys)
+    env.reset(options={"problem": problem})
+    return policy, env
