@@ -61,23 +61,14 @@ from typing import Any
 import numpy as np
 
 from planners.core.boxes import BoxObstacles
-from planners.errors import InvalidInput, MissingDependency
+from planners.errors import InvalidInput
+from planners.ompl import ball_goal, box_validity_callback, goal_surface_points, import_ompl, path_array  # noqa: F401
 
 #: OMPL planners this module knows, by the name used in the benchmark tables.
 PLANNERS = ("FMT", "PRMstar", "RRTstar", "InformedRRTstar", "BITstar")
 #: Validity callbacks: "python" (plain comparisons, the fastest Python callback)
 #: or "numpy" (one numpy box test per state).
 CHECKERS = ("python", "numpy")
-
-
-def _import_ompl():
-    try:
-        from ompl import base as ob
-        from ompl import geometric as og
-        from ompl import util as ou
-    except ImportError as err:  # pragma: no cover - depends on the environment
-        raise MissingDependency("ompl", "bench", "Benchmarking against OMPL") from err
-    return ob, og, ou
 
 
 def ompl_version() -> str:
@@ -90,35 +81,6 @@ def ompl_version() -> str:
         return "missing"
 
 
-def _python_checker(boxes: np.ndarray, dim: int):
-    """Validity callback with plain float comparisons, unrolled for 2-D and 3-D."""
-    flat = [tuple(float(v) for pair in zip(b[0], b[1]) for v in pair) for b in np.asarray(boxes)]
-    if dim == 2:
-        def valid(s) -> bool:
-            x, y = s[0], s[1]
-            for l0, h0, l1, h1 in flat:
-                if l0 <= x <= h0 and l1 <= y <= h1:
-                    return False
-            return True
-    elif dim == 3:
-        def valid(s) -> bool:
-            x, y, z = s[0], s[1], s[2]
-            for l0, h0, l1, h1, l2, h2 in flat:
-                if l0 <= x <= h0 and l1 <= y <= h1 and l2 <= z <= h2:
-                    return False
-            return True
-    else:
-        pairs = [tuple(zip(f[0::2], f[1::2])) for f in flat]
-
-        def valid(s) -> bool:
-            p = [s[i] for i in range(dim)]
-            for box in pairs:
-                if all(lo <= x <= hi for (lo, hi), x in zip(box, p)):
-                    return False
-            return True
-    return valid
-
-
 def _numpy_checker(boxes: np.ndarray, dim: int):
     """Validity callback with one vectorized numpy box test per state."""
     lo = np.ascontiguousarray(np.asarray(boxes)[:, 0])
@@ -129,31 +91,6 @@ def _numpy_checker(boxes: np.ndarray, dim: int):
         return not bool(((p >= lo) & (p <= hi)).all(axis=1).any())
 
     return valid
-
-
-def goal_surface_points(center, radius: float, count: int) -> np.ndarray:
-    """``count`` points spread over the sphere of ``radius`` around ``center``, shape (count, d).
-
-    2-D: evenly spaced angles; 3-D: a Fibonacci sphere; higher: seeded normal draws.
-    Points are shrunk by a factor ``1 - 1e-9`` so they lie strictly inside the ball.
-    """
-    center = np.asarray(center, dtype=np.float64)
-    d = center.size
-    if count <= 0:
-        return np.zeros((0, d))
-    if d == 2:
-        ang = 2 * np.pi * np.arange(count) / count
-        u = np.stack([np.cos(ang), np.sin(ang)], axis=1)
-    elif d == 3:
-        i = np.arange(count) + 0.5
-        z = 1 - 2 * i / count
-        phi = np.pi * (1 + 5**0.5) * i
-        rho = np.sqrt(1 - z**2)
-        u = np.stack([rho * np.cos(phi), rho * np.sin(phi), z], axis=1)
-    else:
-        u = np.random.default_rng(0).normal(size=(count, d))
-        u /= np.linalg.norm(u, axis=1, keepdims=True)
-    return center + radius * (1 - 1e-9) * u
 
 
 def path_clips_box(boxes, path) -> bool:
@@ -195,43 +132,12 @@ def truncate_at_ball(path: np.ndarray, center, radius: float) -> np.ndarray:
     return path
 
 
-def _make_goal(ob, si, center: np.ndarray, radius: float, surface: np.ndarray):
-    """The closed ball as an OMPL ``GoalSampleableRegion``: distanceGoal = ||x - c||, threshold = r."""
-    d = center.size
-    c = [float(v) for v in center]
-    points = [c] + [[float(v) for v in p] for p in surface]
-
-    class BallGoal(ob.GoalSampleableRegion):
-        def __init__(self):
-            super().__init__(si)
-            self.setThreshold(float(radius))
-            self.next = 0
-
-        def distanceGoal(self, state) -> float:
-            return math.sqrt(sum((state[i] - c[i]) ** 2 for i in range(d)))
-
-        def sampleGoal(self, state) -> None:
-            p = points[self.next % len(points)]
-            self.next += 1
-            for i in range(d):
-                state[i] = p[i]
-
-        def maxSampleCount(self) -> int:
-            return len(points)
-
-    return BallGoal()
-
-
 def _allocate_planner(og, si, planner: str, n_samples: int | None):
     if planner == "FMT":
         p = og.FMT(si)
         p.setNumSamples(int(n_samples))
         return p
     return getattr(og, planner)(si)
-
-
-def _path_array(path, dim: int) -> np.ndarray:
-    return np.array([[path.getState(k)[i] for i in range(dim)] for k in range(path.getStateCount())], dtype=np.float64)
 
 
 def solve_with_ompl(spec, planner: str, *, n_samples: int | None = None, time_limit: float | None = None,
@@ -280,7 +186,7 @@ def solve_with_ompl(spec, planner: str, *, n_samples: int | None = None, time_li
         raise InvalidInput("resolution", "a number > 0", resolution)
     if int(seed) < 0:
         raise InvalidInput("seed", "an integer >= 0", seed)
-    ob, og, ou = _import_ompl()
+    ob, og, ou = import_ompl()
 
     d = spec.dim
     low = np.asarray(spec.low, dtype=np.float64)
@@ -303,7 +209,7 @@ def solve_with_ompl(spec, planner: str, *, n_samples: int | None = None, time_li
             bounds.setHigh(i, float(high[i]))
         space.setBounds(bounds)
         si = ob.SpaceInformation(space)
-        check = _python_checker(boxes, d) if checker == "python" else _numpy_checker(boxes, d)
+        check = box_validity_callback(boxes[:, 0], boxes[:, 1]) if checker == "python" else _numpy_checker(boxes, d)
         si.setStateValidityChecker(check)
         si.setStateValidityCheckingResolution(float(resolution) / space.getMaximumExtent())
         si.setup()
@@ -323,7 +229,7 @@ def solve_with_ompl(spec, planner: str, *, n_samples: int | None = None, time_li
             goal.setState(g0)
             goal.setThreshold(radius)
         else:
-            goal = _make_goal(ob, si, center, radius, goal_surface_points(center, radius, int(goal_states)))
+            goal = ball_goal(ob, si, center, radius, goal_surface_points(center, radius, int(goal_states)))
         pdef.setGoal(goal)
         pdef.setOptimizationObjective(ob.PathLengthOptimizationObjective(si))
 
@@ -341,7 +247,7 @@ def solve_with_ompl(spec, planner: str, *, n_samples: int | None = None, time_li
         ompl_cost = math.inf
         if pdef.hasSolution():
             solution = pdef.getSolutionPath()
-            path = _path_array(solution, d)
+            path = path_array(solution, d)
             ompl_cost = float(solution.length())
         status_text = str(status)
     finally:
