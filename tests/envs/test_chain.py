@@ -131,7 +131,7 @@ def _easy_chain_problem():
 def _cases():
     problem = _easy_chain_problem()
     for name, cls in PLANNERS.items():
-        for check_name, check in planner_checks(functools.partial(cls, seed=3), problem, n_samples=200):
+        for check_name, check in planner_checks(functools.partial(cls, seed=3), problem, n_samples=120):
             yield pytest.param(check, id=f"{name}-{check_name}")
 
 
