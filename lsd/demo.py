@@ -2,7 +2,9 @@
 
 For each shipped model (:mod:`lsd.shipped`: Geometric2D and NarrowPassage),
 FMT* runs with uniform samples and with the learned λ = 0.5 mixture on problems
-never used for training (seeds from 1,000,000 on), at several sample budgets.
+never used for training (seeds from 1,000,000 on), at several sample budgets;
+the shipped RL policy for the same env (:mod:`lsd.rl.shipped`) adds one rollout
+row per problem (``rl:<algo>``, N = 0).
 Writes, under ``out``: per env ``results.csv``, ``summary.md`` and
 ``convergence.png``; ``summary.md`` with both tables; ``learned_samples.png``
 (FMT* trees with uniform and with learned samples on one problem per env, as
@@ -25,6 +27,7 @@ from matplotlib.figure import Figure
 from lsd.evaluate import EvalConfig, run_evaluation
 from lsd.outputs import check_output_dir
 from lsd.results import summary_markdown
+from lsd.rl.shipped import shipped_policy_dir
 from lsd.shipped import SHIPPED, shipped_model_dir
 from lsd_envs.render import draw_problem
 from planners.fmt import FMTStar
@@ -55,9 +58,10 @@ def run_demo(out, *, models=None, names=tuple(SHIPPED), problems: int = 20,
     sections = []
     for name, model_dir in dirs.items():
         env_id = SHIPPED[name]
+        policy = shipped_policy_dir(name, models)  # the shipped RL policy's rollout rows (lsd.rl)
         config = EvalConfig(env_id=env_id, samplers=["uniform", "learned:0.5"], budgets=list(budgets),
                             problems=problems, first_seed=FIRST_SEED, model=str(model_dir), workers=workers,
-                            out=str(out / name))
+                            out=str(out / name), rl=[str(policy)] if policy is not None else [])
         rows = run_evaluation(config, progress=progress, overwrite=True)
         sections.append(f"## {env_id}\n\n" + summary_markdown(rows, config) + f"\n![convergence]({name}/convergence.png)\n")
     draw_learned_samples([(SHIPPED[n], d) for n, d in dirs.items()], path=out / "learned_samples.png")

@@ -10,9 +10,9 @@ set -euo pipefail
 LSD=${LSD:-lsd}
 RUNS=${RUNS:-runs/rl}
 DEST=${DEST:-lsd/models/policies}
-STEPS_GEO=${STEPS_GEO:-40000}
-STEPS_GAP=${STEPS_GAP:-30000}
-STEPS_NP=${STEPS_NP:-30000}
+STEPS_GEO=${STEPS_GEO:-15000}
+STEPS_GAP=${STEPS_GAP:-5000}
+STEPS_NP=${STEPS_NP:-5000}
 
 train() {  # name env steps [extra flags...]
   local name=$1 env=$2 steps=$3; shift 3

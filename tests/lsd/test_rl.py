@@ -187,3 +187,14 @@ def test_rl_config_validation():
     with pytest.raises(InvalidInput, match="algo_kwargs"):
         RLConfig(env_id="lsd/Geometric2D-v0", algo_kwargs={"learning_rat": 1})
     assert RLConfig(env_id="lsd/NarrowGap2D-v0").obs_keys[-1] == "gap"
+
+
+def test_shipped_policies_load_for_their_envs():
+    from lsd.rl.shipped import SHIPPED_POLICIES, shipped_policy_dir
+
+    shipped = {name: shipped_policy_dir(name) for name in SHIPPED_POLICIES}
+    assert any(shipped.values())
+    for name, folder in shipped.items():
+        if folder is not None:
+            assert check_rl([str(folder)], SHIPPED_POLICIES[name]) == [f"rl:{load_policy(folder).algo}"]
+            assert (folder / "learning_curve.csv").is_file()
