@@ -9,9 +9,11 @@ Each rollout resets the env to the problem, then steps it with
 ``clip(policy(obs) + noise·N(0, I), −1, 1)`` until the goal region is reached or
 ``max_steps`` steps; every distinct state it visits (the start excluded) is a
 candidate, all valid by construction (the env executes only steps that pass the
-problem's motion check). Rollouts go on until there are enough candidates (or
-a step budget is spent: the shortfall is then filled with uniform states and
-counted in ``shortfall``); ``n`` of them are drawn without replacement.
+problem's motion check). A rollout also ends after ``patience`` colliding steps in
+a row (a stuck policy adds no new states). Rollouts go on until there are enough
+candidates (or a step budget of ``5n + 4·max_steps`` steps is spent: the shortfall
+is then filled with uniform states and counted in ``shortfall``); ``n`` of them are
+drawn without replacement.
 
 Example:
     >>> import gymnasium as gym, numpy as np
@@ -48,10 +50,12 @@ class RolloutSampler(Sampler):
         policy: ``policy(obs) -> action``, the observation as ``env`` returns it.
         noise: standard deviation of the Gaussian action noise.
         max_steps: steps per rollout (default: the env's episode limit, else 200).
+        patience: colliding steps in a row that end a rollout.
         rng: seed or Generator.
     """
 
-    def __init__(self, problem, env, policy, noise: float = 0.3, max_steps: int | None = None, rng: RngLike = None):
+    def __init__(self, problem, env, policy, noise: float = 0.3, max_steps: int | None = None, patience: int = 10,
+                 rng: RngLike = None):
         super().__init__(rng)
         if not callable(policy):
             raise InvalidInput("policy", "a callable obs -> action", type(policy).__name__)
@@ -63,6 +67,7 @@ class RolloutSampler(Sampler):
         self.policy = policy
         self.noise = float(noise)
         self.max_steps = int(max_steps or getattr(getattr(env, "spec", None), "max_episode_steps", None) or 200)
+        self.patience = int(patience)
         self._problem_json = env.unwrapped.problem_dict()
         self._uniform = UniformSampler(problem, rng=self.rng)
         self.rollouts = 0
@@ -75,21 +80,22 @@ class RolloutSampler(Sampler):
         self.shortfall = 0
 
     def get_params(self) -> dict:
-        return {"type": "RolloutSampler", "noise": self.noise, "max_steps": self.max_steps}
+        return {"type": "RolloutSampler", "noise": self.noise, "max_steps": self.max_steps, "patience": self.patience}
 
     def _rollout(self) -> list[np.ndarray]:
         obs, _ = self.env.reset(options={"problem": self._problem_json})
         base = self.env.unwrapped
         low, high = self.env.action_space.low, self.env.action_space.high
-        states = []
+        states, stuck = [], 0
         for _ in range(self.max_steps):
             action = np.asarray(self.policy(obs), dtype=np.float64)
             action = np.clip(action + self.noise * self.rng.standard_normal(action.shape), low, high)
             obs, _, _, _, info = base.step(action.astype(np.float32))
             obs = self.env.observation(obs) if hasattr(self.env, "observation") else obs
+            stuck = stuck + 1 if info["collision"] else 0
             if not info["collision"]:
                 states.append(base.state.copy())
-            if self.problem.goal.contains_state(base.state):
+            if self.problem.goal.contains_state(base.state) or stuck >= self.patience:
                 break
         self.rollouts += 1
         return states
@@ -100,7 +106,7 @@ class RolloutSampler(Sampler):
             return np.zeros((0, self.dim))
         pool: list[np.ndarray] = []
         distinct = 0
-        budget = 20 * n + 10 * self.max_steps
+        budget = 5 * n + 4 * self.max_steps
         steps = 0
         while distinct < n and steps < budget:
             got = self._rollout()
