@@ -31,6 +31,7 @@ COMMANDS = {
     "train": ("lsd.cli.train", "train a CVAE sampler on a demonstration dataset"),
     "demo": ("lsd.cli.demo", "the main demo: shipped learned samplers vs uniform, table and plots"),
     "evaluate": ("lsd.cli.evaluate", "compare samplers on the same seeded problems (results.csv + plots)"),
+    "experiment": ("lsd.cli.experiment", "run one of the paper's experiments: results, figures, claims table"),
     "rl": ("lsd.cli.rl", "the RL baseline: lsd rl train (stable-baselines3, safetensors policies)"),
 }
 

@@ -1,0 +1,22 @@
+"""The paper's experiments as first-class jobs: ``lsd experiment NAME --out DIR [--quick] [--workers W]``.
+
+:data:`EXPERIMENTS` names each one; :func:`run_experiment` runs it (see
+:mod:`lsd.experiments.base`). Experiments on systems without a shipped model yet
+(dependent sets, maze generalization, spacecraft, chain, iterative retraining) are
+not listed until they have one.
+
+Example:
+    >>> from lsd.experiments import EXPERIMENTS
+    >>> list(EXPERIMENTS)
+    ['geometric', 'narrow-passage', 'lambda-sweep']
+"""
+
+from __future__ import annotations
+
+from lsd.experiments.base import Claim, Experiment, Run, run_experiment
+from lsd.experiments.paper import GEOMETRIC, LAMBDA_SWEEP, NARROW_PASSAGE
+
+__all__ = ["EXPERIMENTS", "Claim", "Experiment", "Run", "run_experiment"]
+
+#: name -> experiment, in the paper's order
+EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in (GEOMETRIC, NARROW_PASSAGE, LAMBDA_SWEEP)}

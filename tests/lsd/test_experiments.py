@@ -1,0 +1,41 @@
+"""``lsd experiment``: every experiment's quick form runs the same code path as the full one."""
+
+from __future__ import annotations
+
+import csv
+
+import pytest
+
+from lsd.cli import main
+from lsd.experiments import EXPERIMENTS
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(EXPERIMENTS))
+def test_quick_form_writes_results_figures_and_claims(tmp_path, name):
+    out = tmp_path / name
+    assert main(["experiment", name, "--out", str(out), "--quick", "--quiet"]) == 0
+    experiment = EXPERIMENTS[name]
+    with open(out / "results.csv", newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    expected = sum(run.quick_problems * len(run.samplers) * len(run.quick_budgets) for run in experiment.runs)
+    assert len(rows) == expected and {r["run"] for r in rows} == {run.name for run in experiment.runs}
+    claims = (out / "claims.md").read_text()
+    assert claims.count("\n| ") == 1 + len(experiment.claims)  # the header and one row per claim
+    assert "quick form" in claims and "lsd evaluate --env" in claims and "sha256" in claims
+    for run in experiment.runs:
+        assert (out / f"convergence-{run.name}.png").stat().st_size > 1000
+    assert len(list(out.glob("*.png"))) > len(experiment.runs)  # the experiment's own figures too
+
+
+def test_list_names_every_experiment(capsys):
+    assert main(["experiment", "list"]) == 0
+    text = capsys.readouterr().out
+    assert all(name in text for name in EXPERIMENTS) and "Fig. 3" in text
+
+
+def test_unknown_names_and_a_missing_out_are_clear(capsys, tmp_path):
+    assert main(["experiment", "nope", "--out", str(tmp_path)]) == 2
+    assert "NAME: expected one of" in capsys.readouterr().err
+    assert main(["experiment", "geometric"]) == 2
+    assert "--out: expected an output folder" in capsys.readouterr().err
