@@ -12,7 +12,7 @@ from lsd_envs.collision import FCLCapsuleWorld
 from lsd_envs.kinematics import Chain, chain_validity_numpy
 from lsd_envs.worlds.chain import KEYS, ChainSpec, random_chain_world
 from lsd_envs.worlds.problem_io import planning_problem_from_dict
-from planners.conformance import planner_checks
+from planners.conformance import check_result, planner_checks
 from planners.core.geometry import segment_box_distances, segment_segment_distances
 from planners.errors import InvalidProblem, ProblemFileError
 from planners.registry import PLANNERS
@@ -122,16 +122,27 @@ def test_fmt_paths_recheck_at_ten_times_finer_resolution():
     assert numpy_valid(spec, pts).all()
 
 
+# The conformance chain (CI time): three small cubes away from the arm, checked at a 3x coarser resolution
+# (δ = 0.03; the default δ's conservativeness is tested above, and the suite re-checks every path 10x finer
+# than the planner's own resolution, whatever it is). PRM* connects nearly every pair in 8-D at these n, so it
+# gets 40 samples (≈ 800 edges) where the others get 120; the planner-only checks (budgets, bad input,
+# get_params) run on every planner in tests/planners/test_conformance.py as well.
+CONFORMANCE_RESOLUTION = 0.03
+CONFORMANCE_SAMPLES = {"prm": 40}
+
+
 def _easy_chain_problem():
-    """Three small cubes away from the arm: every planner solves it with a few hundred samples."""
-    spec = random_chain_world(np.random.default_rng(0), n_boxes=3, side_range=(0.1, 0.12))
+    """Three small cubes away from the arm: every planner solves it with a few dozen samples."""
+    spec = random_chain_world(np.random.default_rng(0), n_boxes=3, side_range=(0.1, 0.12),
+                              resolution=CONFORMANCE_RESOLUTION)
     return spec.to_problem()
 
 
 def _cases():
     problem = _easy_chain_problem()
     for name, cls in PLANNERS.items():
-        for check_name, check in planner_checks(functools.partial(cls, seed=3), problem, n_samples=120):
+        n = CONFORMANCE_SAMPLES.get(name, 120)
+        for check_name, check in planner_checks(functools.partial(cls, seed=3), problem, n_samples=n):
             yield pytest.param(check, id=f"{name}-{check_name}")
 
 
@@ -139,6 +150,16 @@ def _cases():
 @pytest.mark.parametrize("check", list(_cases()))
 def test_planner_conformance_on_the_chain(check):
     check()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", list(PLANNERS))
+def test_every_planner_solves_the_conformance_chain(name):
+    """The suite's path checks only bite on solved runs: each planner must solve it at its budget."""
+    problem = _easy_chain_problem()
+    result = PLANNERS[name](problem, seed=3).solve(n_samples=CONFORMANCE_SAMPLES.get(name, 120))
+    assert result.success
+    check_result(problem, result)
 
 
 def test_json_round_trip_keys_and_extra(spec):
