@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import argparse
 
-from lsd.experiments import EXPERIMENTS, run_experiment
+from lsd.experiments import EXPERIMENTS, run_experiment, write_index
 from planners.errors import InvalidInput
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("name", metavar="NAME", help=f"an experiment ({', '.join(EXPERIMENTS)}) or 'list'")
+    parser.add_argument("name", metavar="NAME",
+                        help=f"an experiment ({', '.join(EXPERIMENTS)}), 'list', or 'index' (gather the claims "
+                             "tables found under --out into --out/README.md)")
     parser.add_argument("--out", default=None, metavar="DIR", help="output folder (results.csv, figures, claims.md)")
     parser.add_argument("--quick", action="store_true",
                         help="a smoke run: few problems and budgets, the same code path (not a measurement)")
@@ -23,10 +25,13 @@ def run(args) -> int:
         for name, experiment in EXPERIMENTS.items():
             print(f"{name:<{width}}  {experiment.figure}: {experiment.summary}")
         return 0
-    if args.name not in EXPERIMENTS:
-        raise InvalidInput("NAME", f"one of {list(EXPERIMENTS)} or 'list'", args.name)
+    if args.name not in EXPERIMENTS and args.name != "index":
+        raise InvalidInput("NAME", f"one of {list(EXPERIMENTS)}, 'list' or 'index'", args.name)
     if args.out is None:
         raise InvalidInput("--out", "an output folder", None)
+    if args.name == "index":
+        print(f"wrote {write_index(args.out, EXPERIMENTS.values())}")
+        return 0
     report = run_experiment(EXPERIMENTS[args.name], args.out, quick=args.quick, workers=args.workers,
                             progress=not args.quiet)
     for claim, figure, verdict in report["claims"]:

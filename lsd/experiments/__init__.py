@@ -13,10 +13,10 @@ Example:
 
 from __future__ import annotations
 
-from lsd.experiments.base import Claim, Experiment, Run, run_experiment
+from lsd.experiments.base import Claim, Experiment, Run, run_experiment, write_index
 from lsd.experiments.paper import GEOMETRIC, LAMBDA_SWEEP, NARROW_PASSAGE
 
-__all__ = ["EXPERIMENTS", "Claim", "Experiment", "Run", "run_experiment"]
+__all__ = ["EXPERIMENTS", "Claim", "Experiment", "Run", "run_experiment", "write_index"]
 
 #: name -> experiment, in the paper's order
 EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in (GEOMETRIC, NARROW_PASSAGE, LAMBDA_SWEEP)}

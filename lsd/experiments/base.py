@@ -42,7 +42,7 @@ from lsd.shipped import SHIPPED, shipped_model_dir
 from planners.core.files import atomic_write_bytes
 from planners.errors import InvalidInput
 
-__all__ = ["Claim", "Experiment", "Run", "run_experiment"]
+__all__ = ["Claim", "Experiment", "Run", "run_experiment", "write_index"]
 
 #: held-out problems of every experiment: seeds never used for training (0..9999) or model selection (50000+)
 EVALUATION_SEED = 100_000
@@ -214,3 +214,23 @@ def median_time(rows: list[dict], sampler: str, n: int) -> float:
     """Median ``time_s`` of one sampler at budget ``n``."""
     times = [r["time_s"] for r in rows if r["sampler"] == sampler and r["n_samples"] == n]
     return float(np.median(times)) if times else math.nan
+
+
+def write_index(root, experiments) -> Path:
+    """``root/README.md``: every experiment's claims table (from its ``claims.md`` under ``root``), on one page."""
+    root = Path(root)
+    parts = ["# The paper's experiments: claims and what we measured", "",
+             "Each section is the `claims.md` of `lsd experiment NAME --out docs/experiments/NAME`; every number in it",
+             "comes from that folder's `results.csv` (held-out problems only, seeds 100000+).", ""]
+    for experiment in experiments:
+        path = root / experiment.name / "claims.md"
+        if not path.is_file():
+            parts += [f"## {experiment.name} (paper {experiment.figure})", "", "Not run yet.", ""]
+            continue
+        text = path.read_text().splitlines()
+        parts += ["#" + text[0]] + text[1:] + [""]
+        parts += ["Figures: " + ", ".join(f"[{p.name}]({experiment.name}/{p.name})"
+                                           for p in sorted((root / experiment.name).glob("*.png"))), ""]
+    out = root / "README.md"
+    atomic_write_bytes(out, "\n".join(parts).encode())
+    return out

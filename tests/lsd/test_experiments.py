@@ -37,5 +37,7 @@ def test_list_names_every_experiment(capsys):
 def test_unknown_names_and_a_missing_out_are_clear(capsys, tmp_path):
     assert main(["experiment", "nope", "--out", str(tmp_path)]) == 2
     assert "NAME: expected one of" in capsys.readouterr().err
+    assert main(["experiment", "index", "--out", str(tmp_path)]) == 0
+    assert "Not run yet" in (tmp_path / "README.md").read_text()
     assert main(["experiment", "geometric"]) == 2
     assert "--out: expected an output folder" in capsys.readouterr().err
