@@ -9,13 +9,14 @@ next ``solve`` starts afresh (and, with the same seed, reproduces it).
 from __future__ import annotations
 
 import math
-import time
 from abc import ABC, abstractmethod
 
 import numpy as np
 
+from planners.core import memory
+from planners.core.budget import Budget
 from planners.core.problem import PlanningProblem
-from planners.core.validation import RngLike, as_states, positive, positive_int
+from planners.core.validation import RngLike, as_states, positive_int
 from planners.errors import InvalidInput
 from planners.result import PlanResult
 from planners.samplers.base import Sampler
@@ -34,18 +35,10 @@ def knn_count(n: int, dim: int, eta: float = 0.1) -> int:
     return max(1, int(math.ceil((1 + eta) * (2**dim) * math.e * (1 + 1 / dim) * math.log(n))))
 
 
-class Budget:
-    """A time limit (seconds, or None) measured from construction."""
-
-    def __init__(self, time_limit: float | None):
-        self.start = time.perf_counter()
-        self.time_limit = None if time_limit is None else positive(time_limit, "time_limit")
-
-    def elapsed(self) -> float:
-        return time.perf_counter() - self.start
-
-    def exhausted(self) -> bool:
-        return self.time_limit is not None and self.elapsed() >= self.time_limit
+#: State pairs a memory estimate draws to count the edges of a graph it cannot count in closed form.
+PROBE_PAIRS = 100_000
+#: ... when the closed form (an over-estimate for the double integrator) says more edges than this.
+PROBE_ABOVE_EDGES = 1e7
 
 
 class Planner(ABC):
@@ -57,12 +50,15 @@ class Planner(ABC):
         seed: seed for the sampler at every ``solve`` (None: keep the sampler's stream).
         goal_samples: states drawn from the goal region and added to the samples
             (the goal center is always one of them).
+        max_memory: the memory a ``solve`` may need (bytes or a size such as ``"4G"``); a run whose
+            estimate (:meth:`memory_estimate`) is larger is refused before it allocates. None: the
+            ``LSD_MAX_MEMORY`` environment variable, else ``MemAvailable`` (see :mod:`planners.core.memory`).
     """
 
     name = "planner"
 
     def __init__(self, problem: PlanningProblem, sampler: Sampler | None = None, *, seed: RngLike = 0,
-                 goal_samples: int = 1):
+                 goal_samples: int = 1, max_memory=None):
         if not isinstance(problem, PlanningProblem):
             raise InvalidInput("problem", "a planners.core.PlanningProblem", type(problem).__name__)
         self.problem = problem
@@ -71,6 +67,7 @@ class Planner(ABC):
             raise InvalidInput("sampler", f"an object with sample(n) -> (n, {problem.dim})", self.sampler)
         self.seed = seed
         self.goal_samples = positive_int(goal_samples, "goal_samples", minimum=1)
+        self.max_memory = None if max_memory is None else memory.parse_bytes(max_memory)
         self.clear()
 
     def clear(self) -> None:
@@ -133,6 +130,43 @@ class Planner(ABC):
         """:meth:`radius_formula` for ``n`` states and μ(X_free) = ``free_measure``, with the planner's ``eta``."""
         conn = self.problem.connection
         return self.radius_formula(n, conn.ball_dim, conn.ball_ratio(free_measure), self.eta)
+
+    def memory_estimate(self, n_samples: int) -> float:
+        """Estimated peak bytes of a ``solve`` with ``n_samples`` samples (default: states and per-node arrays)."""
+        return (n_samples + self.goal_samples + 1) * (8 * self.problem.dim + 64) * 2.0
+
+    def check_memory(self, n_samples: int | None) -> None:
+        """Refuse (:class:`~planners.errors.MemoryLimitExceeded`, naming ``n_samples``) a run that cannot fit."""
+        if n_samples is not None:
+            memory.check_memory("n_samples", n_samples, self.memory_estimate(n_samples), self.max_memory)
+
+    def _expected_edges(self, n_nodes: int, radius: float | None, k: int | None = None) -> float:
+        """Expected directed edges of a neighbour graph over ``n_nodes`` states: within cost ``radius``
+        of each other, or each state's ``k`` nearest both ways.
+
+        Straight lines: ``n`` states spread uniformly over μ(X_free), each joined to the
+        others in its cost ball (ζ_d r^d). Other models (the double integrator's cost balls
+        vary with the velocity and leave the bounds) refine a large count by a probe: the
+        share of seeded uniform state pairs within ``radius``, with a margin.
+        """
+        if k is not None:
+            return 2.0 * min(k, n_nodes - 1) * n_nodes
+        conn = self.problem.connection
+        ball = conn.unit_ball_measure() * radius ** conn.ball_dim
+        edges = memory.expected_edges(n_nodes, ball, self._free_measure())
+        if not getattr(conn, "straight", False) and edges > PROBE_ABOVE_EDGES:
+            rng = np.random.default_rng(0x3E3)
+            a = self.problem.space.sample_uniform(PROBE_PAIRS, rng)
+            b = self.problem.space.sample_uniform(PROBE_PAIRS, rng)
+            hits = int(np.count_nonzero(conn.costs(a, b) <= radius))
+            edges = min(edges, (hits + 3.0) / PROBE_PAIRS * n_nodes * (n_nodes - 1))
+        return edges
+
+    def _coverage_estimate(self, n_samples: int) -> int:
+        """The ``n`` of the radius formula before sampling: the uniform share of a λ-mixture, else all states."""
+        lam = getattr(self.sampler, "lam", None)
+        share = 1.0 - float(lam) if isinstance(lam, (int, float)) and 0.0 <= lam < 1.0 else 1.0
+        return max(2, int(share * n_samples) + self.goal_samples + 1)
 
     def warm_up(self) -> None:
         """Compile every kernel a solve can run, once per process; ``solve`` calls it before starting its clock."""

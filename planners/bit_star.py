@@ -142,6 +142,7 @@ class BITStar(Planner):
         goal_samples: goal states among the samples (the center is one of them).
         batch_size: states kept per batch.
         eta: the radius's safety factor η in :meth:`radius_formula`.
+        max_memory: memory limit of a solve (see :class:`~planners.base.Planner`).
 
     Example:
         >>> from planners.core import box_world_problem
@@ -159,8 +160,8 @@ class BITStar(Planner):
     _param_names = ("seed", "goal_samples", "batch_size", "eta")
 
     def __init__(self, problem: PlanningProblem, sampler: Sampler | None = None, *, seed: RngLike = 0,
-                 goal_samples: int = 1, batch_size: int = 100, eta: float = 0.1):
-        super().__init__(problem, sampler, seed=seed, goal_samples=goal_samples)
+                 goal_samples: int = 1, batch_size: int = 100, eta: float = 0.1, max_memory=None):
+        super().__init__(problem, sampler, seed=seed, goal_samples=goal_samples, max_memory=max_memory)
         require_geometric(problem, "BIT*")
         self.batch_size = positive_int(batch_size, "batch_size", minimum=1)
         self.eta = positive(eta, "eta", allow_zero=True)
@@ -203,6 +204,7 @@ class BITStar(Planner):
         """
         self.warm_up()
         budget_n, budget = check_budget(n_samples, time_limit)
+        self.check_memory(budget_n)
         self._reset_sampler()
         problem, conn = self.problem, self.problem.connection
         goal_states = self._goal_states()

@@ -24,6 +24,7 @@ __all__ = [
     "InvalidInput",
     "InvalidProblem",
     "LsdError",
+    "MemoryLimitExceeded",
     "MissingDependency",
     "ModelFileError",
     "ProblemFileError",
@@ -61,6 +62,32 @@ class InvalidInput(LsdError, ValueError):
         self.expected = expected
         self.got = got
         super().__init__(f"{field}: expected {expected}, got {format_value(got)}")
+
+
+class MemoryLimitExceeded(InvalidInput):
+    """A job would need more memory than the limit (refused before anything is allocated).
+
+    Args:
+        field: the parameter that makes the job this large.
+        value: its value.
+        estimate: the estimated peak memory, in bytes.
+        limit: the limit, in bytes.
+        source: where the limit comes from (``MemAvailable``, ``--max-memory``, ``max_memory``).
+    """
+
+    def __init__(self, field: str, value: Any, estimate: float, limit: int, source: str):
+        self.estimate = estimate
+        self.limit = limit
+        self.source = source
+        super().__init__(field, f"a job that fits in memory (it needs about {_gib(estimate)}, "
+                                f"the limit is {_gib(limit)} from {source})", value)
+
+
+def _gib(n: float) -> str:
+    for unit, size in (("TiB", 2**40), ("GiB", 2**30), ("MiB", 2**20), ("KiB", 2**10)):
+        if n >= size:
+            return f"{n / size:.1f} {unit}"
+    return f"{int(n)} B"
 
 
 class InvalidProblem(InvalidInput):

@@ -41,12 +41,18 @@ import numpy as np
 
 from planners import _fmt_kernel as K
 from planners.base import Budget, Planner, draw_samples, extract_path, knn_count
+from planners.core.budget import BudgetStop, deadline, poll
 from planners.core.motion import SegmentBoxValidator
 from planners.core.problem import PlanningProblem
 from planners.core.validation import RngLike, c_array, positive, positive_int
 from planners.errors import InvalidInput
 from planners.result import PlanResult, Status
 from planners.samplers.base import Sampler
+
+#: Edges per motion-check call when ``lazy=False`` checks every edge up front (the time limit is read between calls).
+CHECK_CHUNK = 1 << 16
+#: The search's stop code when the time limit ends an edge check (beside the kernel's own codes).
+STOPPED = -1
 
 
 class FMTStar(Planner):
@@ -67,6 +73,7 @@ class FMTStar(Planner):
         lazy: "auto" or True (lazy checks; compiled exact checks for box worlds), or False
             (every candidate edge checked up front).
         goal_samples: states from the goal region added to the samples.
+        max_memory: memory limit of a solve (see :class:`~planners.base.Planner`).
     """
 
     name = "fmt"
@@ -75,7 +82,7 @@ class FMTStar(Planner):
     def __init__(self, problem: PlanningProblem, sampler: Sampler | None = None, *, seed: RngLike = 0,
                  eta: float | None = None,
                  radius: float | None = None, neighbors: str = "radius", k: int | None = None, lazy="auto",
-                 goal_samples: int = 1):
+                 goal_samples: int = 1, max_memory=None):
         if eta is None:
             self.eta = getattr(getattr(problem, "connection", None), "default_eta", 0.5)
         else:
@@ -88,7 +95,7 @@ class FMTStar(Planner):
         if lazy not in ("auto", True, False):
             raise InvalidInput("lazy", "'auto', True or False", lazy)
         self.lazy = lazy
-        super().__init__(problem, sampler, seed=seed, goal_samples=goal_samples)
+        super().__init__(problem, sampler, seed=seed, goal_samples=goal_samples, max_memory=max_memory)
 
     @staticmethod
     def radius_formula(n: int, dim: int, ratio: float, eta: float) -> float:
@@ -106,39 +113,63 @@ class FMTStar(Planner):
         super().warm_up()
         K.warm_up()
 
+    def memory_estimate(self, n_samples: int) -> float:
+        """Peak bytes of a solve: the states and per-node arrays, and about 80 bytes per expected
+        directed edge (the KD-tree's pairs, the CSR graph, edge states and candidate heaps)."""
+        n = n_samples + self.goal_samples + 1
+        if self.neighbors == "knn":
+            edges = self._expected_edges(n, None, self.k or self._knn(n))
+        else:
+            r = self.radius or self.connection_radius(self._coverage_estimate(n_samples), self._free_measure())
+            edges = self._expected_edges(n, r)
+        return n * (8.0 * 4 * self.problem.dim + 128) + 80.0 * edges
+
     def solve(self, n_samples: int | None = 1000, time_limit: float | None = None) -> PlanResult:
         """Plan with ``n_samples`` samples (drawn at once), stopping early at ``time_limit`` seconds."""
         self.warm_up()
         if n_samples is None:
             raise InvalidInput("n_samples", "a number of samples (FMT* draws them all up front)", None)
         n_samples = positive_int(n_samples, "n_samples")
+        self.check_memory(n_samples)
         budget = Budget(time_limit)
         problem = self.problem
         self._reset_sampler()
         edges_before = problem.motion.edges_checked
         states_before = problem.state_checks
         split = {}
+        try:
+            with deadline(budget):  # sampling and the neighbour graph stop at the time limit
+                t = time.perf_counter()
+                samples = draw_samples(self.sampler, n_samples, problem.dim)
+                goal_states = self._goal_states()
+                states = np.concatenate([problem.start[None], samples, goal_states])
+                n = states.shape[0]
+                is_goal = c_array(problem.goal.contains(states), np.bool_)
+                is_goal[0] = problem.goal.contains_state(problem.start)
+                split["sampling_s"] = time.perf_counter() - t
+                poll()
 
-        t = time.perf_counter()
-        samples = draw_samples(self.sampler, n_samples, problem.dim)
-        goal_states = self._goal_states()
-        states = np.concatenate([problem.start[None], samples, goal_states])
-        n = states.shape[0]
-        is_goal = c_array(problem.goal.contains(states), np.bool_)
-        is_goal[0] = problem.goal.contains_state(problem.start)
-        split["sampling_s"] = time.perf_counter() - t
-
-        t = time.perf_counter()
-        conn = problem.connection
-        if self.neighbors == "knn":
-            kk = self.k or self._knn(n)
-            fwd = conn.neighbor_graph_knn(states, kk)
-            used_radius = float("nan")
-        else:
-            n_radius = self._radius_count(n, samples.shape[0])
-            used_radius = self.radius or self.connection_radius(n_radius, self._free_measure())
-            fwd = conn.neighbor_graph(states, used_radius)
-        split["neighbors_s"] = time.perf_counter() - t
+                t = time.perf_counter()
+                conn = problem.connection
+                if self.neighbors == "knn":
+                    kk = self.k or self._knn(n)
+                    fwd = conn.neighbor_graph_knn(states, kk)
+                    used_radius = float("nan")
+                else:
+                    n_radius = self._radius_count(n, samples.shape[0])
+                    used_radius = self.radius or self.connection_radius(n_radius, self._free_measure())
+                    fwd = conn.neighbor_graph(states, used_radius)
+                split["neighbors_s"] = time.perf_counter() - t
+                poll()
+        except BudgetStop:  # no graph yet, hence no path
+            elapsed = budget.elapsed()
+            result = PlanResult(status=Status.BUDGET_EXHAUSTED, n_samples=n_samples, time_s=elapsed,
+                                planner=self.name, collision_checks=problem.motion.edges_checked - edges_before,
+                                trace=np.array([[n_samples, elapsed, np.inf]]),
+                                info={"state_checks": problem.state_checks - states_before, "time_split": split,
+                                      "stopped": "before the search"})
+            self.last_result = result
+            return result
 
         edge_src = fwd.sources()
         edge_state = np.zeros(fwd.n_edges, dtype=np.int8)
@@ -152,9 +183,15 @@ class FMTStar(Planner):
         else:
             points, box_lo, box_hi = np.zeros((1, 1)), np.zeros((0, 1)), np.zeros((0, 1))
         t_check = 0.0
+        code = K.PAUSED
         if eager and fwd.n_edges:
             t = time.perf_counter()
-            edge_state[:] = self._check_edges(states, fwd, edge_src, np.arange(fwd.n_edges))
+            for lo in range(0, fwd.n_edges, CHECK_CHUNK):  # in chunks, with the time limit between them
+                ids = np.arange(lo, min(lo + CHECK_CHUNK, fwd.n_edges))
+                edge_state[ids] = self._check_edges(states, fwd, edge_src, ids)
+                if budget.exhausted():
+                    code = STOPPED
+                    break
             t_check += time.perf_counter() - t
 
         t_search = time.perf_counter()
@@ -175,19 +212,20 @@ class FMTStar(Planner):
         counters = np.array([0, 0, 0, 0], dtype=np.int64)
         max_degree = int(np.diff(fwd.indptr).max()) if n else 0
         pending = np.zeros(max(max_degree, 1), dtype=np.int64)
-        code = K.PAUSED
-        while True:
+        while code != STOPPED and not budget.exhausted():
             code, n_pending = K.fmt_expand(fwd.indptr, fwd.indices, fwd.costs, edge_src, edge_state, cost, parent,
                                            status, is_goal, heap_keys, heap_ids, cand_ptr, cand_key, cand_edge,
                                            cand_size, counters, pending, 256, inline, points, box_lo, box_hi)
             if code == K.NEED_CHECKS:
                 t = time.perf_counter()
                 ids = pending[:n_pending].copy()
-                edge_state[ids] = self._check_edges(states, fwd, edge_src, ids)
+                try:
+                    with deadline(budget):  # a long discrete check stops at the time limit between its pieces
+                        edge_state[ids] = self._check_edges(states, fwd, edge_src, ids)
+                except BudgetStop:
+                    code = STOPPED
                 t_check += time.perf_counter() - t
             elif code != K.PAUSED:
-                break
-            if budget.exhausted():
                 break
         motion.edges_checked += int(counters[3])  # inline checks
         split["collision_s"] = t_check  # inline checks are part of the search time

@@ -30,12 +30,17 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 
 from planners.base import Budget, Planner, draw_samples, extract_path, knn_count
+from planners.core import memory
+from planners.core.budget import BudgetStop, deadline, poll
 from planners.core.graph import NeighborGraph
 from planners.core.problem import PlanningProblem
 from planners.core.validation import RngLike, positive, positive_int
 from planners.errors import InvalidInput
 from planners.result import PlanResult, Status
 from planners.samplers.base import Sampler
+
+#: Edges per motion-check call (the time limit is read between calls).
+CHECK_CHUNK = 1 << 16
 
 
 class PRMStar(Planner):
@@ -51,6 +56,7 @@ class PRMStar(Planner):
         batch: samples per batch in anytime mode (None: one batch of ``n_samples``;
             with only a ``time_limit``, 100 then doubling the roadmap every round).
         goal_samples: states from the goal region added to the samples.
+        max_memory: memory limit of a solve (see :class:`~planners.base.Planner`).
     """
 
     name = "prm"
@@ -58,14 +64,14 @@ class PRMStar(Planner):
 
     def __init__(self, problem: PlanningProblem, sampler: Sampler | None = None, *, seed: RngLike = 0, eta: float = 0.1,
                  radius: float | None = None, neighbors: str = "radius", batch: int | None = None,
-                 goal_samples: int = 1):
+                 goal_samples: int = 1, max_memory=None):
         self.eta = positive(eta, "eta", allow_zero=True)
         self.radius = None if radius is None else positive(radius, "radius")
         if neighbors not in ("radius", "knn"):
             raise InvalidInput("neighbors", "'radius' or 'knn'", neighbors)
         self.neighbors = neighbors
         self.batch = None if batch is None else positive_int(batch, "batch")
-        super().__init__(problem, sampler, seed=seed, goal_samples=goal_samples)
+        super().__init__(problem, sampler, seed=seed, goal_samples=goal_samples, max_memory=max_memory)
 
     @staticmethod
     def radius_formula(n: int, dim: int, ratio: float, eta: float) -> float:
@@ -79,6 +85,21 @@ class PRMStar(Planner):
         n = max(int(n), 2)
         return (1 + eta) * 2 * (1 + 1 / dim) ** (1 / dim) * ratio ** (1 / dim) * (math.log(n) / n) ** (1 / dim)
 
+    def memory_estimate(self, n_samples: int) -> float:
+        """Peak bytes of a solve: the states and per-node arrays (Dijkstra's included), and about 136
+        bytes per expected directed edge (graph, edge keys and their sort, check results, the sparse matrix)."""
+        n = n_samples + self.goal_samples + 1
+        if self.neighbors == "knn":
+            edges = self._expected_edges(n, None, knn_count(n, self.problem.dim, self.eta))
+        else:
+            r = self.radius or self.connection_radius(self._coverage_estimate(n_samples), self._free_measure())
+            edges = self._expected_edges(n, r)
+        return n * (8.0 * 4 * self.problem.dim + 160) + 136.0 * edges
+
+    def _fits(self, n_samples: int) -> bool:
+        limit, _ = memory.memory_limit(self.max_memory)
+        return limit is None or self.memory_estimate(n_samples) <= limit
+
     def clear(self) -> None:
         super().clear()
         self.graph: NeighborGraph | None = None
@@ -91,6 +112,7 @@ class PRMStar(Planner):
         if n_samples is not None:
             n_samples = positive_int(n_samples, "n_samples")
         self.warm_up()
+        self.check_memory(n_samples if n_samples is not None else self.batch)
         budget = Budget(time_limit)
         problem = self.problem
         self._reset_sampler()
@@ -110,9 +132,17 @@ class PRMStar(Planner):
             k = batch if n_samples is None else min(batch, n_samples - samples.shape[0])
             if grow:
                 batch = max(batch, samples.shape[0])  # the roadmap doubles each round
-            samples = np.concatenate([samples, draw_samples(self.sampler, k, problem.dim)])
-            states = np.concatenate([fixed, goal_states, samples])
-            cost, path = self._search(states, checked, samples.shape[0])
+            if n_samples is None and samples.shape[0] and not self._fits(samples.shape[0] + k):
+                stopped_by_time = True  # time budget only: the next roadmap would not fit in memory
+                break
+            try:
+                with deadline(budget):  # sampling, the roadmap and its edge checks stop at the time limit
+                    samples = np.concatenate([samples, draw_samples(self.sampler, k, problem.dim)])
+                    states = np.concatenate([fixed, goal_states, samples])
+                    cost, path = self._search(states, checked, samples.shape[0])
+            except BudgetStop:  # this batch's roadmap is unfinished: keep the best path of the earlier ones
+                stopped_by_time = True
+                break
             if cost < best_cost:
                 best_cost, best_path = cost, path
             trace.append([samples.shape[0], budget.elapsed(), best_cost])
@@ -157,7 +187,13 @@ class PRMStar(Planner):
         todo = np.flatnonzero(~known)
         if todo.size:
             a, b = uniq[todo] // (1 << 31), uniq[todo] % (1 << 31)
-            ok_u[todo] = problem.check_motions(states[a], states[b])
+            ok_todo = np.empty(todo.size, dtype=bool)
+            for lo in range(0, todo.size, CHECK_CHUNK):  # bounded memory; the deadline is read between chunks
+                poll()
+                ok_todo[lo:lo + CHECK_CHUNK] = problem.check_motions(states[a[lo:lo + CHECK_CHUNK]],
+                                                                     states[b[lo:lo + CHECK_CHUNK]])
+            ok_u[todo] = ok_todo
+            poll()
             merged_keys = np.concatenate([checked["keys"], uniq[todo]])
             order = np.argsort(merged_keys, kind="stable")
             checked["keys"] = merged_keys[order]

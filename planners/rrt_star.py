@@ -115,6 +115,7 @@ class RRTStar(Planner):
         goal_bias: probability in [0, 1) of steering to a goal state.
         eta: the radius's safety factor η in :meth:`radius_formula`.
         sample_batch: samples drawn per ``sampler.sample`` call.
+        max_memory: memory limit of a solve (see :class:`~planners.base.Planner`).
 
     Example:
         >>> from planners.core import box_world_problem
@@ -133,8 +134,8 @@ class RRTStar(Planner):
 
     def __init__(self, problem: PlanningProblem, sampler: Sampler | None = None, *, seed: RngLike = 0,
                  goal_samples: int = 1, range: float | None = None, goal_bias: float = 0.05, eta: float = 0.1,
-                 sample_batch: int = 64):
-        super().__init__(problem, sampler, seed=seed, goal_samples=goal_samples)
+                 sample_batch: int = 64, max_memory=None):
+        super().__init__(problem, sampler, seed=seed, goal_samples=goal_samples, max_memory=max_memory)
         require_geometric(problem, "RRT*")
         self.range = None if range is None else positive(range, "range")
         goal_bias = positive(goal_bias, "goal_bias", allow_zero=True)
@@ -176,6 +177,7 @@ class RRTStar(Planner):
         """
         self.warm_up()
         budget_n, budget = check_budget(n_samples, time_limit)
+        self.check_memory(budget_n)
         self._reset_sampler()
         rng = planner_rng(self.seed)
         problem, conn = self.problem, self.problem.connection

@@ -26,7 +26,7 @@ from abc import ABC, abstractmethod
 import numpy as np
 from scipy.spatial import cKDTree
 
-from planners.core import graph
+from planners.core import budget, graph, memory
 from planners.core.graph import NeighborGraph
 from planners.errors import InvalidInput
 
@@ -91,6 +91,24 @@ class ConnectionModel(ABC):
             edge: shape (P,), the edge index ``i`` each point belongs to.
         """
 
+    def discretize_counts(self, a, b, resolution: float) -> np.ndarray | None:
+        """States :meth:`discretize` returns for each connection, shape (m,) int (None: the model cannot say)."""
+        return None
+
+    def discretize_chunks(self, a, b, resolution: float, max_points: int):
+        """:meth:`discretize` in pieces of about ``max_points`` states (one connection may be longer): yields
+        ``(first, last, points, edge)`` for the connections ``first:last``, ``edge`` counted from ``first``.
+
+        The states are those :meth:`discretize` gives for all connections at once; a model that
+        cannot count its states (:meth:`discretize_counts` None) yields one piece.
+        """
+        a = np.asarray(a, dtype=np.float64)
+        b = np.asarray(b, dtype=np.float64)
+        counts = self.discretize_counts(a, b, resolution)
+        for first, last in _pieces(counts, a.shape[0], max_points, self.dim, resolution):
+            points, edge = self.discretize(a[first:last], b[first:last], resolution)
+            yield first, last, points, edge
+
     def path_states(self, path, resolution: float) -> np.ndarray:
         """The trajectory through the waypoints ``path`` (k, d), discretized: (P, d)."""
         path = np.asarray(path, dtype=np.float64)
@@ -119,6 +137,52 @@ class ConnectionModel(ABC):
         graph.warm_up()
 
 
+#: Above this many states, a neighbour graph built under a planner's time limit is built in blocks of rows.
+BLOCKED_GRAPH_STATES = 20_000
+
+
+def pairs_in_blocks(z, radius: float, target_pairs: int = 1 << 17):
+    """Unordered pairs ``i < j`` of rows of ``z`` (n, k) within Euclidean ``radius``, as index arrays, in blocks.
+
+    The pairs of ``cKDTree(z).query_pairs(radius)``, found a block of rows at a
+    time against one KD-tree of all rows (blocks sized for about ``target_pairs``
+    pairs), polling the planner's deadline between blocks; used for large graphs
+    under a time limit, where one ``query_pairs`` call could not be stopped.
+    """
+    n = z.shape[0]
+    tree = cKDTree(z)
+    budget.poll()
+    lo, rows = 0, 256
+    while lo < n:
+        hi = min(n, lo + rows)
+        found = cKDTree(z[lo:hi]).sparse_distance_matrix(tree, radius, output_type="ndarray")
+        i, j = found["i"].astype(np.int64) + lo, found["j"].astype(np.int64)
+        keep = j > i
+        yield np.ascontiguousarray(i[keep]), np.ascontiguousarray(j[keep])
+        budget.poll()
+        per_row = max(found.size / (hi - lo), 1.0)
+        rows = int(min(max(target_pairs / per_row, 16), 1 << 16))
+        lo = hi
+
+
+def _pieces(counts, m: int, max_points: int, dim: int, resolution: float):
+    """Ranges ``(first, last)`` of consecutive connections with at most ``max_points`` states each, or one
+    longer connection alone; one whose states cannot fit in memory is refused (naming ``resolution``)."""
+    if counts is None or m == 0 or int(counts.sum()) <= max_points:
+        yield 0, m
+        return
+    longest = int(counts.max())
+    if longest > max_points:  # one trajectory's states, their temporaries and validity
+        memory.check_memory("resolution", resolution, longest * (4 * 8 * dim + 48))
+    ends = np.cumsum(counts)
+    first = 0
+    while first < m:
+        base = ends[first - 1] if first else 0
+        last = max(first + 1, int(np.searchsorted(ends, base + max_points, side="right")))
+        yield first, last
+        first = last
+
+
 class StraightLine(ConnectionModel):
     """Straight segments with Euclidean length as cost (the geometric problems).
 
@@ -142,7 +206,11 @@ class StraightLine(ConnectionModel):
     def neighbor_graph(self, states, radius: float) -> NeighborGraph:
         states = np.asarray(states, dtype=np.float64)
         n = states.shape[0]
-        pairs = cKDTree(states).query_pairs(float(radius), output_type="ndarray")
+        if budget.active() and n > BLOCKED_GRAPH_STATES:  # stoppable at the planner's deadline
+            blocks = list(pairs_in_blocks(states, float(radius)))
+            pairs = np.stack([np.concatenate([b[0] for b in blocks]), np.concatenate([b[1] for b in blocks])], axis=1)
+        else:
+            pairs = cKDTree(states).query_pairs(float(radius), output_type="ndarray")
         if pairs.size == 0:
             empty = np.zeros(0, dtype=np.int64)
             return NeighborGraph(n, np.zeros(n + 1, dtype=np.int64), empty, np.zeros(0))
@@ -165,6 +233,10 @@ class StraightLine(ConnectionModel):
         key = np.unique(np.concatenate([s * n + t, t * n + s]))
         s2, t2 = key // n, key % n
         return NeighborGraph.from_edges(n, s2, t2, self.costs(states[s2], states[t2]))
+
+    def discretize_counts(self, a, b, resolution: float) -> np.ndarray:
+        length = self.costs(a, b)
+        return np.maximum(np.ceil(length / float(resolution)).astype(np.int64), 1) + 1
 
     def discretize(self, a, b, resolution: float) -> tuple[np.ndarray, np.ndarray]:
         a = np.asarray(a, dtype=np.float64)

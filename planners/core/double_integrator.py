@@ -41,10 +41,10 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
-from planners.core import _di_kernel
+from planners.core import _di_kernel, budget
 from planners.core._di_kernel import SLACK as _SLACK
 from planners.core._di_kernel import cost_at, pair_costs, solve, unit_ball_volume_di
-from planners.core.connection import ConnectionModel, unit_ball_volume
+from planners.core.connection import BLOCKED_GRAPH_STATES, ConnectionModel, _pieces, pairs_in_blocks, unit_ball_volume
 from planners.core.graph import NeighborGraph
 from planners.core.validation import RngLike, as_generator, as_states, c_array, positive, positive_int
 from planners.errors import InvalidInput
@@ -264,10 +264,32 @@ class DoubleIntegrator(ConnectionModel):
             edge: shape (P,), the edge index each point belongs to.
         """
         a, b = self._pairs(a, b)
-        resolution = positive(resolution, "resolution")
-        m, k = a.shape[0], self.k
-        if m == 0:
+        if a.shape[0] == 0:
             return np.zeros((0, self.dim)), np.zeros(0, dtype=np.int64)
+        plan = self._discretize_plan(a, b, resolution)
+        return self._discretize_points(a, b, *plan)
+
+    def discretize_counts(self, a, b, resolution: float) -> np.ndarray:
+        a, b = self._pairs(a, b)
+        if a.shape[0] == 0:
+            return np.zeros(0, dtype=np.int64)
+        return self._discretize_plan(a, b, resolution)[3] + 1
+
+    def discretize_chunks(self, a, b, resolution: float, max_points: int):
+        """:meth:`discretize` in pieces of about ``max_points`` states, each trajectory solved once."""
+        a, b = self._pairs(a, b)
+        if a.shape[0] == 0:
+            yield 0, 0, np.zeros((0, self.dim)), np.zeros(0, dtype=np.int64)
+            return
+        T, c0, c1, steps = self._discretize_plan(a, b, resolution)
+        for first, last in _pieces(steps + 1, a.shape[0], max_points, self.dim, resolution):
+            sl = slice(first, last)
+            yield (first, last, *self._discretize_points(a[sl], b[sl], T[sl], c0[sl], c1[sl], steps[sl]))
+
+    def _discretize_plan(self, a, b, resolution: float):
+        """Optimal times, control coefficients and time steps of each trajectory (see :meth:`discretize`)."""
+        resolution = positive(resolution, "resolution")
+        k = self.k
         T = solve(a, b, self._sqrt_w)[1]
         c0, c1 = self._control_coefficients(a, b, T)
         v0, v1 = a[:, k:], b[:, k:]
@@ -278,6 +300,11 @@ class DoubleIntegrator(ConnectionModel):
         vv = np.where(inside, np.abs(v0 + c0 * tv + 0.5 * c1 * tv**2), 0.0)
         vmax = np.sqrt(np.sum(np.maximum(np.maximum(np.abs(v0), np.abs(v1)), vv) ** 2, axis=1))
         steps = np.maximum(np.ceil(T * vmax / resolution * (1 + _SLACK)), 1).astype(np.int64)
+        return T, c0, c1, steps
+
+    def _discretize_points(self, a, b, T, c0, c1, steps):
+        """The states of :meth:`discretize` from its plan (the trajectories ``a[i] -> b[i]``)."""
+        m, k = a.shape[0], self.k
         edge = np.repeat(np.arange(m), steps + 1)
         starts = np.zeros(m + 1, dtype=np.int64)
         np.cumsum(steps + 1, out=starts[1:])
@@ -340,7 +367,10 @@ class DoubleIntegrator(ConnectionModel):
         z = np.hstack([wp / p_bound, wv / v_bound])
         states = c_array(states)
         src, dst, cost = [np.zeros(0, dtype=np.int64)], [np.zeros(0, dtype=np.int64)], [np.zeros(0)]
-        for i, j in _candidate_blocks(z, math.sqrt(1.0 + alpha * alpha) * (1 + _SLACK)):
+        query = math.sqrt(1.0 + alpha * alpha) * (1 + _SLACK)
+        stoppable = budget.active() and states.shape[0] > BLOCKED_GRAPH_STATES
+        for i, j in (pairs_in_blocks(z, query) if stoppable else _candidate_blocks(z, query)):
+            budget.poll()
             fwd, rev = pair_costs(states, i, j, self._sqrt_w, rho)
             kf, kr = fwd <= rho, rev <= rho
             src += [i[kf], j[kr]]

@@ -17,6 +17,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from planners.core import budget
 from planners.core.boxes import BoxObstacles
 from planners.core.connection import ConnectionModel
 from planners.core.space import BoxStateSpace
@@ -42,8 +43,17 @@ class MotionValidator:
         """Compile the kernels :meth:`check_motions` runs, once per process (default: none)."""
 
 
+#: Most trajectory states a discrete motion check holds at once (edges are checked in pieces of about this many).
+MAX_CHECK_STATES = 1 << 20
+
+
 class DiscreteMotionValidator(MotionValidator):
     """Checks states along each connection's trajectory every ``resolution`` (state-space units).
+
+    The edges of one call are discretized and checked in pieces of about
+    ``MAX_CHECK_STATES`` states, so memory stays bounded however fine the
+    resolution (one trajectory too long to fit in memory is refused); inside a
+    planner's time limit the deadline is polled between pieces.
 
     Args:
         is_valid: validity of states, (n, d) -> (n,) bool (bounds included).
@@ -64,9 +74,18 @@ class DiscreteMotionValidator(MotionValidator):
         self.edges_checked += m
         if m == 0:
             return np.ones(0, dtype=bool)
-        pts, edge = self.connection.discretize(a, b, self.resolution)
-        bad = ~self.is_valid(pts)
-        return np.bincount(edge[bad], minlength=m) == 0
+        chunks = getattr(self.connection, "discretize_chunks", None)
+        if chunks is None:  # a connection model of the user's own, without the piecewise form
+            pts, edge = self.connection.discretize(a, b, self.resolution)
+            bad = ~self.is_valid(pts)
+            return np.bincount(edge[bad], minlength=m) == 0
+        ok = np.empty(m, dtype=bool)
+        for first, last, pts, edge in chunks(a, b, self.resolution, MAX_CHECK_STATES):
+            if last < m:
+                budget.poll()
+            bad = ~self.is_valid(pts)
+            ok[first:last] = np.bincount(edge[bad], minlength=last - first) == 0
+        return ok
 
     def warm_up(self) -> None:
         """Warm up the connection model and, when it can say, the validity checker."""

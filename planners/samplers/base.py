@@ -21,6 +21,7 @@ from abc import ABC, abstractmethod
 
 import numpy as np
 
+from planners.core import budget as budget_polls
 from planners.core.validation import RngLike, as_generator, positive_int
 from planners.errors import InvalidInput
 
@@ -72,7 +73,12 @@ class Sampler(ABC):
         return {"type": type(self).__name__}
 
 
-def rejection_fill(draw, is_valid, n: int, max_rounds: int = 1000, what: str = "sampler", max_draws: int | None = None):
+#: Candidates per call of ``draw`` when a split draw may stop at a deadline (see ``rejection_fill``).
+SPLIT_DRAW = 1 << 16
+
+
+def rejection_fill(draw, is_valid, n: int, max_rounds: int = 1000, what: str = "sampler", max_draws: int | None = None,
+                   splittable: bool = False):
     """Draw in batches until ``n`` valid states are collected.
 
     Args:
@@ -82,6 +88,10 @@ def rejection_fill(draw, is_valid, n: int, max_rounds: int = 1000, what: str = "
         max_rounds: give up after this many batches (the valid set may be empty).
         what: name for the error message.
         max_draws: give up once this many candidates were drawn (None: no cap).
+        splittable: ``draw(a)`` then ``draw(b)`` gives the same states as ``draw(a + b)`` (a
+            generator's stream read in order, as ``BoxStateSpace.sample_uniform``): inside a planner's
+            time-limited :func:`planners.core.budget.deadline` a large batch is then drawn and checked
+            in pieces of ``SPLIT_DRAW``, polling the deadline between them (the states are the same).
 
     Returns:
         ``(states (n, d), raw_draws, valid_draws)``; valid_draws may exceed n (the last
@@ -94,11 +104,15 @@ def rejection_fill(draw, is_valid, n: int, max_rounds: int = 1000, what: str = "
             break
         if max_draws is not None:
             batch = max(1, min(batch, max_draws - drawn))
-        cand = draw(batch)
-        drawn += cand.shape[0]
-        ok = cand[is_valid(cand)]
-        chunks.append(ok)
-        got += ok.shape[0]
+        pieces = [batch] if not (splittable and budget_polls.active()) else [SPLIT_DRAW] * (batch // SPLIT_DRAW) + (
+            [batch % SPLIT_DRAW] if batch % SPLIT_DRAW else [])
+        for size in pieces:
+            budget_polls.poll()
+            cand = draw(size)
+            drawn += cand.shape[0]
+            ok = cand[is_valid(cand)]
+            chunks.append(ok)
+            got += ok.shape[0]
         rate = max(got / drawn, 1e-3)
         batch = int(min(max((n - got) / rate * 1.2, 16), 1 << 20))
     if got < n:

@@ -85,7 +85,7 @@ class HybridSampler(Sampler):
     def _uniform(self, k: int) -> np.ndarray:
         space = self.problem.space
         out, drawn, valid = rejection_fill(lambda m: space.sample_uniform(m, self.rng), self.problem.is_valid, k,
-                                           what="HybridSampler uniform")
+                                           what="HybridSampler uniform", splittable=True)
         self.drawn += drawn
         self._uniform_drawn += drawn
         self._uniform_accepted += valid

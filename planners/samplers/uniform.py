@@ -38,7 +38,7 @@ class UniformSampler(Sampler):
     def sample(self, n: int) -> np.ndarray:
         space = self.problem.space
         states, drawn, valid = rejection_fill(lambda k: space.sample_uniform(k, self.rng), self.problem.is_valid, n,
-                                              what="UniformSampler")
+                                              what="UniformSampler", splittable=True)
         self.drawn += drawn
         self.accepted += valid
         self.returned += int(n)
