@@ -42,7 +42,7 @@ from lsd.seeding import evaluation_run_seed
 from lsd_envs.registration import ENVS, make_env
 from lsd_envs.worlds.problem_io import write_json_atomic
 from planners.core.validation import positive_int
-from planners.errors import DatasetError, InvalidInput, ProblemFileError
+from planners.errors import DatasetError, InvalidInput, MemoryLimitExceeded, ProblemFileError
 from planners.registry import PLANNERS, planner_class
 from wrappers.samplers import SamplerSpec, cached_model, check_model_dir, make_sampler, set_decoder_threads
 
@@ -191,6 +191,27 @@ def evaluate_problem(task: dict) -> list[dict]:
     return rows
 
 
+def check_memory(config: EvalConfig, problems: list[dict] | None = None) -> None:
+    """Refuse, before any work, a largest budget whose planner runs cannot fit in memory (on the first problem).
+
+    Raises:
+        MemoryLimitExceeded: naming ``budgets`` (``--samples``), the estimate and the limit.
+    """
+    env = make_env(config.env_id, **config.env_kwargs)
+    try:
+        if problems:
+            env.reset(seed=0, options={"problem": problems[0]})
+        else:
+            env.reset(seed=config.first_seed)
+        planner = planner_class(config.planner)(env.unwrapped.problem)
+        try:
+            planner.check_memory(max(config.budgets))
+        except MemoryLimitExceeded as err:
+            raise MemoryLimitExceeded("budgets", err.got, err.estimate, err.limit, err.source) from None
+    finally:
+        env.close()
+
+
 def _part(parts: Path, index: int) -> Path:
     return parts / f"{index:06d}.csv"
 
@@ -243,6 +264,7 @@ def _evaluate(config: EvalConfig, specs, out: Path, parts: Path, progress: bool,
     if config.rl:
         check_rl(config.rl, config.env_id)
     problems = read_problem_file(config.problem_file) if config.problem_file else None
+    check_memory(config, problems)
     write_json_atomic(cfg_path, record)
     count = len(problems) if problems is not None else config.problems
     tasks = [{"index": i, "seed": config.first_seed + i, "env_id": config.env_id, "samplers": [s.text for s in specs],

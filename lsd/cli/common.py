@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import json
+import os
 
+from planners.core import memory
 from planners.errors import InvalidInput
 
 #: seeds are integers in [0, 2**63): what every random generator used here takes
@@ -51,3 +53,16 @@ def json_object(text: str, flag: str) -> dict:
     if not isinstance(value, dict):
         raise InvalidInput(flag, "a JSON object", text)
     return value
+
+
+def add_max_memory(parser) -> None:
+    """The ``--max-memory`` option of the subcommands that plan or train."""
+    parser.add_argument("--max-memory", metavar="SIZE", default=None,
+                        help="refuse, before starting, work estimated to need more memory than this "
+                             "(e.g. 4G, 512M; default: the available memory, MemAvailable)")
+
+
+def apply_max_memory(value: str | None) -> None:
+    """Set the memory limit of this command and its worker processes (``LSD_MAX_MEMORY``) from ``--max-memory``."""
+    if value is not None:
+        os.environ[memory.ENV_VAR] = str(memory.parse_bytes(value, "--max-memory"))

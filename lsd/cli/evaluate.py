@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from lsd.cli.common import int_list, names_list
+from lsd.cli.common import add_max_memory, apply_max_memory, int_list, names_list
 from lsd.evaluate import EvalConfig, run_evaluation
 from lsd.ompl_db import write_ompl_db
 from lsd.outputs import check_output_file
@@ -36,9 +36,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="an RL policy folder (policy.safetensors + config.json) or controller:straight / "
                              "controller:random: one rollout row per problem (sampler rl:<algo>, N = 0); "
                              "repeatable; rl-rollouts:λ samplers roll out the first policy folder")
+    add_max_memory(parser)
 
 
 def run(args) -> int:
+    apply_max_memory(args.max_memory)
     config = EvalConfig(env_id=args.env, samplers=names_list(args.samplers, "--samplers"),
                         budgets=int_list(args.samples, "--samples"), problems=args.problems, planner=args.planner,
                         first_seed=args.first_seed, problem_file=args.problem_file, model=args.model,

@@ -15,7 +15,7 @@ import argparse
 import os
 import time
 
-from lsd.cli.common import json_object
+from lsd.cli.common import add_max_memory, apply_max_memory, json_object
 from lsd.demonstrations import DEFAULT_RUNS, DEFAULT_SAMPLES, DEFAULT_STATES
 from lsd.generate import DEFAULT_SHARD_SIZE, GenerateConfig, run_generate
 from planners.registry import PLANNERS
@@ -51,9 +51,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     backend.add_argument("--scheduler", metavar="ADDRESS", help="run on this Dask distributed scheduler instead")
     parser.add_argument("--overwrite", action="store_true", help="replace a dataset made with other settings")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_max_memory(parser)
 
 
 def run(args) -> int:
+    apply_max_memory(args.max_memory)
     config = GenerateConfig(
         args.out, args.env, args.problems, first_seed=args.first_seed, planner=args.planner,
         n_samples=args.samples, runs=args.runs, states_per_problem=args.states_per_problem,

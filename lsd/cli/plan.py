@@ -7,7 +7,7 @@ import json
 
 import numpy as np
 
-from lsd.cli.common import seed_arg
+from lsd.cli.common import add_max_memory, apply_max_memory, seed_arg
 from lsd.outputs import check_output_file
 from lsd_envs.render import save_problem_plot
 from lsd_envs.worlds.problem_io import load_planning_problem
@@ -27,9 +27,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--time-limit", type=float, default=None, help="stop after this many seconds")
     parser.add_argument("--json", action="store_true", help="print exactly one JSON object")
     parser.add_argument("--plot", metavar="OUT.png", help="draw samples, tree and path to this file")
+    add_max_memory(parser)
 
 
 def run(args) -> int:
+    apply_max_memory(args.max_memory)
     seed = seed_arg(str(args.seed))
     if args.samples < 1:
         raise InvalidInput("--samples", "an integer >= 1", args.samples)

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import argparse
 
-from lsd.cli.common import float_list, int_list
+from lsd.cli.common import add_max_memory, apply_max_memory, float_list, int_list
 
 #: train_model / TrainConfig parameter -> flag, where the names differ
 FLAGS = {"env_id": "--env", "num_threads": "--threads", "tensorboard_dir": "--tensorboard"}
@@ -44,9 +44,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's)")
     parser.add_argument("--tensorboard", metavar="DIR", default=None, help="write TensorBoard logs here")
     parser.add_argument("--no-progress", action="store_true")
+    add_max_memory(parser)
 
 
 def run(args) -> int:
+    apply_max_memory(args.max_memory)
     from lsd.train import train_model  # needs torch (the learn extra)
 
     recon = "auto" if args.recon_weights == "auto" else float_list(args.recon_weights, "--recon-weights")

@@ -60,6 +60,7 @@ from typing import Any
 
 import numpy as np
 
+from planners.core import memory
 from planners.core.validation import RngLike, as_generator, as_states, positive_int
 from planners.errors import InvalidInput, MissingDependency
 
@@ -86,6 +87,24 @@ REFERENCE_RECON_WEIGHTS = (1.0, 1.0, 1.0, 0.5, 0.5, 0.5)
 STD_FLOOR = 1e-6
 #: Rows per chunk in the sampling fast path (keeps the hidden activations in cache).
 _CHUNK = 4096
+
+
+def mlp_parameters(n_in: int, hidden: Sequence[int], n_out: int) -> int:
+    """Weights and biases of :func:`~wrappers.learning.layers.mlp` ``n_in -> hidden... -> n_out``.
+
+    Example:
+        >>> from wrappers.learning.cvae import mlp_parameters
+        >>> mlp_parameters(2, (8,), 1)   # (2 + 1) * 8 + (8 + 1) * 1
+        33
+    """
+    widths = [int(n_in), *map(int, hidden), int(n_out)]
+    return sum((a + 1) * b for a, b in zip(widths[:-1], widths[1:]))
+
+
+def cvae_parameters(x_dim: int, cond_dim: int, latent_dim: int, hidden: Sequence[int]) -> int:
+    """Parameters of a CVAE's encoder and decoder (without a grid encoder), from its architecture alone."""
+    return (mlp_parameters(x_dim + cond_dim, hidden, 2 * latent_dim)
+            + mlp_parameters(latent_dim + cond_dim, hidden, x_dim))
 
 
 class CVAE(nn.Module):
@@ -159,6 +178,9 @@ class CVAE(nn.Module):
             self.grid_encoder = GridEncoder(self.grid_shape, self.grid_channels, self.grid_features)
             cond_dim = self.y_dim - self.grid_size + self.grid_features
         self.cond_dim = cond_dim
+        # refuse an architecture that cannot fit before allocating it (float32 weights, and a loaded copy)
+        memory.check_memory("hidden", list(self.hidden),
+                            8.0 * cvae_parameters(self.x_dim, cond_dim, self.latent_dim, self.hidden))
         self.encoder = mlp(self.x_dim + cond_dim, self.hidden, 2 * self.latent_dim, self.dropout)
         self.decoder = mlp(self.latent_dim + cond_dim, self.hidden, self.x_dim, self.dropout)
         self.register_buffer("x_mean", torch.zeros(self.x_dim))

@@ -50,6 +50,7 @@ import numpy as np
 import torch
 from tqdm.auto import tqdm
 
+from planners.core import memory
 from planners.core.validation import positive, positive_int
 from planners.errors import InvalidInput, LsdError, MissingDependency
 from wrappers.learning.checkpoints import (
@@ -59,7 +60,7 @@ from wrappers.learning.checkpoints import (
     restore_checkpoint,
     write_checkpoint,
 )
-from wrappers.learning.cvae import CVAE
+from wrappers.learning.cvae import CVAE, cvae_parameters
 from wrappers.learning.layers import int_tuple
 from wrappers.learning.loss import DEFAULT_BETA, negative_elbo, objective
 from wrappers.learning.model_io import save_model
@@ -132,6 +133,15 @@ class TrainConfig:
     grid_features: int = 32
     num_threads: int | None = None
 
+    def _check_memory(self) -> None:
+        """Refuse widths or a batch size whose training cannot fit, from the architecture alone (before any data):
+        float32 weights with their gradients and Adam's two moments, and each step's activations and their
+        gradients (two networks, pre- and post-activation)."""
+        weights = 16.0 * cvae_parameters(1, 0, self.latent_dim, self.hidden)
+        memory.check_memory("hidden", list(self.hidden), weights)
+        activations = 4.0 * 4 * 2 * self.batch_size * (sum(self.hidden) + 2 * self.latent_dim + 2)
+        memory.check_memory("batch_size", self.batch_size, weights + activations)
+
     def __post_init__(self) -> None:
         self.steps = positive_int(self.steps, "steps")
         self.batch_size = positive_int(self.batch_size, "batch_size")
@@ -147,6 +157,7 @@ class TrainConfig:
             self.recon_weights = weights
         self.latent_dim = positive_int(self.latent_dim, "latent_dim")
         self.hidden = int_tuple(self.hidden, "hidden")
+        self._check_memory()
         dropout = positive(self.dropout, "dropout", allow_zero=True)
         if dropout >= 1:
             raise InvalidInput("dropout", "a probability in [0, 1)", self.dropout)
