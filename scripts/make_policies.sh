@@ -10,8 +10,8 @@ set -euo pipefail
 LSD=${LSD:-lsd}
 RUNS=${RUNS:-runs/rl}
 DEST=${DEST:-lsd/models/policies}
-STEPS_GEO=${STEPS_GEO:-15000}
-STEPS_GAP=${STEPS_GAP:-5000}
+STEPS_GEO=${STEPS_GEO:-25000}
+STEPS_GAP=${STEPS_GAP:-15000}
 STEPS_NP=${STEPS_NP:-5000}
 
 train() {  # name env steps [extra flags...]
