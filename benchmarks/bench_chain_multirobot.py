@@ -7,7 +7,9 @@ Run: ``nice -n 10 .venv-test/bin/python benchmarks/bench_chain_multirobot.py [--
    slab broad phase, then FCL's narrow phase) against a plain per-state python-fcl
    loop (forward kinematics of one state, its 8 capsules placed and collided against
    FCL's broad-phase manager, :meth:`lsd_envs.collision.FCLBoxWorld.is_valid_robot`);
-   the results must agree. Also the full validity (workspace, self-collision, boxes).
+   the results must agree. Also the full validity (workspace, self-collision, boxes):
+   the compiled kernel (:mod:`lsd_envs._chain_kernel`) against the reference check
+   (numpy kinematics and distances, python-fcl), which must agree.
 2. FMT* at n = 2000 (uniform samples, seed 0) on the first ``--problems`` seeds of
    each env: median time (``time_s``), success and cost.
 """
@@ -27,7 +29,7 @@ from planners import FMTStar
 
 
 def chain_states_per_second(n_states: int, seeds=(0, 1, 2)) -> dict:
-    rows = {"batched": [], "loop": [], "full": []}
+    rows = {"batched": [], "loop": [], "full": [], "reference": []}
     for seed in seeds:
         env = gym.make("lsd/Chain8-v0")
         env.reset(seed=seed)
@@ -53,8 +55,12 @@ def chain_states_per_second(n_states: int, seeds=(0, 1, 2)) -> dict:
         assert np.array_equal(loop, batched[:m]), "the batched check and the per-state loop disagree"
         validity.warm_up()
         t = time.perf_counter()
-        validity(q)
+        fast = validity(q)
         rows["full"].append(n_states / (time.perf_counter() - t))
+        t = time.perf_counter()
+        ref = validity.reference(q)
+        rows["reference"].append(n_states / (time.perf_counter() - t))
+        assert np.array_equal(fast, ref), "the compiled validity and the reference check disagree"
     return {k: statistics.median(v) for k, v in rows.items()}
 
 
@@ -79,8 +85,8 @@ def main() -> None:
     args = parser.parse_args()
     rates = chain_states_per_second(args.states)
     print(f"chain box checks: batched FCL {rates['batched']:.0f} states/s, per-state python-fcl loop "
-          f"{rates['loop']:.0f} states/s ({rates['batched'] / rates['loop']:.1f}x); full validity "
-          f"{rates['full']:.0f} states/s")
+          f"{rates['loop']:.0f} states/s ({rates['batched'] / rates['loop']:.1f}x); full validity: compiled "
+          f"{rates['full']:.0f} states/s, reference (numpy + FCL) {rates['reference']:.0f} states/s")
     for env_id in ("lsd/MultiRobot3-v0", "lsd/Chain8-v0"):
         r = fmt_times(env_id, args.problems)
         print(f"{env_id} FMT* n=2000: median {r['median_s']:.3f} s (min {r['min_s']:.3f}, max {r['max_s']:.3f}), "

@@ -48,6 +48,7 @@ from typing import Any
 
 import numpy as np
 
+from lsd_envs import _chain_kernel
 from lsd_envs.collision import FCLCapsuleWorld
 from lsd_envs.kinematics import Chain
 from lsd_envs.worlds.double_integrator import json_array, json_number
@@ -72,6 +73,9 @@ GOAL_RADIUS = 0.2
 RESOLUTION = 0.01
 WORKSPACE = ((0.0, 0.0, 0.0), (1.0, 1.0, 1.0))
 #: the JSON keys, in the order they are written
+#: decision bands of the compiled check: configurations this close to a threshold go to the reference check
+TOL = 1e-9          # workspace bounds and link-link distances (kinematics round-off is ~1e-15)
+TOL_BOX = 1e-5      # link-box distances (python-fcl's narrow phase decides these)
 KEYS = ("system", "dim", "bounds", "workspace", "base", "axes", "link_lengths", "link_radius", "boxes", "start", "goal",
         "goal_radius", "resolution")
 
@@ -79,12 +83,16 @@ KEYS = ("system", "dim", "bounds", "workspace", "base", "axes", "link_lengths", 
 class ChainValidity:
     """Validity of chain configurations (n, L) -> (n,) bool; a picklable callable.
 
-    In order, each test only on the configurations still valid: every joint origin
-    ``radius`` inside the workspace (a capsule is the hull of its end balls, the
-    workspace is convex); non-adjacent links more than ``2 radius`` apart (exact
-    segment distances, numpy); every link capsule clear of the boxes
-    (:class:`~lsd_envs.collision.FCLCapsuleWorld`: a batched slab broad phase, then
-    FCL's broad-phase manager and narrow phase).
+    Valid: every joint origin ``radius`` inside the workspace (a capsule is the hull
+    of its end balls, the workspace is convex); non-adjacent links more than
+    ``2 radius`` apart (exact segment distances); every link capsule clear of the
+    boxes. A compiled kernel (:mod:`lsd_envs._chain_kernel`: forward kinematics,
+    exact segment–segment and segment–box distances) decides every configuration
+    whose distances are clear of the thresholds (by ``TOL``; ``TOL_BOX`` against the
+    boxes); the few within those bands go to :meth:`reference` — numpy kinematics
+    and segment distances, python-fcl's capsule–box narrow phase
+    (:class:`~lsd_envs.collision.FCLCapsuleWorld`) — so the result is the reference
+    check's, ties included.
 
     Args:
         chain: the kinematics.
@@ -102,8 +110,28 @@ class ChainValidity:
         boxes = np.asarray(boxes, dtype=np.float64).reshape(-1, 2, 3)
         self.fcl = FCLCapsuleWorld(boxes[:, 0], boxes[:, 1], self.radius)
         self.pairs = chain.non_adjacent_pairs()
+        self._base = np.ascontiguousarray(chain.base)
+        self._axes = np.array([_chain_kernel.AXIS_CODES[a] for a in chain.axes], dtype=np.int64)
+        self._lengths = np.ascontiguousarray(chain.link_lengths)
 
     def __call__(self, q) -> np.ndarray:
+        q = np.ascontiguousarray(q, dtype=np.float64)
+        if q.ndim != 2 or q.shape[1] != self.chain.dof:
+            raise InvalidInput("q", f"joint vectors of shape (n, {self.chain.dof})", q.shape)
+        status = np.empty(q.shape[0], dtype=np.int8)
+        _chain_kernel.chain_states(q, *self._kernel_args(), status)
+        ok = status == _chain_kernel.VALID
+        undecided = np.flatnonzero(status == _chain_kernel.UNDECIDED)
+        if undecided.size:
+            ok[undecided] = self.reference(q[undecided])
+        return ok
+
+    def _kernel_args(self) -> tuple:
+        return (self._base, self._axes, self._lengths, self.radius, self.inner_lo, self.inner_hi, self.pairs,
+                self.fcl.lo, self.fcl.hi, TOL, TOL_BOX)
+
+    def reference(self, q) -> np.ndarray:
+        """The reference check (numpy kinematics and self-distances, python-fcl against the boxes): (n,) bool."""
         pos = self.chain.forward(q)
         ok = np.all((pos >= self.inner_lo) & (pos <= self.inner_hi), axis=(1, 2))
         idx = np.flatnonzero(ok)
@@ -121,7 +149,11 @@ class ChainValidity:
         return ok
 
     def warm_up(self) -> None:
+        """Compile (or load from numba's cache) the kernels on tiny inputs of the types every call passes."""
         self.fcl.warm_up()
+        q = np.zeros((1, self.chain.dof))
+        _chain_kernel.chain_states(q, *self._kernel_args(), np.empty(1, dtype=np.int8))
+        _chain_kernel.chain_edges(q, q, np.ones(1, dtype=np.int64), *self._kernel_args(), np.empty(1, dtype=np.int8))
 
 
 class ChainMotionValidator(MotionValidator):
@@ -129,8 +161,11 @@ class ChainMotionValidator(MotionValidator):
 
     An edge ``a -> b`` is checked at ``ceil(Σ_i |b_i − a_i| R_i / δ)`` + 1 evenly
     spaced configurations, ends included, with :class:`ChainValidity` at radius
-    ``r + δ/2``. ``resolution`` (what conformance suites re-check 10× finer) is the
-    joint-space step ``δ / ‖R‖₂`` that moves no link point farther than δ.
+    ``r + δ/2``, in the compiled kernel (coarse to fine, stopping at the first
+    invalid configuration); an edge with a configuration in the kernel's decision
+    band is decided by :meth:`reference_check_motions` with that validity.
+    ``resolution`` (what conformance suites re-check 10× finer) is the joint-space
+    step ``δ / ‖R‖₂`` that moves no link point farther than δ.
 
     Args:
         chain: the kinematics.
@@ -152,16 +187,34 @@ class ChainMotionValidator(MotionValidator):
         return np.maximum(np.ceil(bound / self.workspace_resolution).astype(np.int64), 1)
 
     def check_motions(self, a, b) -> np.ndarray:
-        a = np.asarray(a, dtype=np.float64)
-        b = np.asarray(b, dtype=np.float64)
+        a = np.ascontiguousarray(a, dtype=np.float64)
+        b = np.ascontiguousarray(b, dtype=np.float64)
         m = a.shape[0]
         self.edges_checked += m
         if m == 0:
             return np.ones(0, dtype=bool)
+        status = np.empty(m, dtype=np.int8)
+        _chain_kernel.chain_edges(a, b, self.steps(a, b), *self.validity._kernel_args(), status)
+        ok = status == _chain_kernel.VALID
+        undecided = np.flatnonzero(status == _chain_kernel.UNDECIDED)
+        if undecided.size:  # a configuration near contact: decide those edges with the reference validity
+            ok[undecided] = self.reference_check_motions(a[undecided], b[undecided], self.validity)
+        return ok
+
+    def reference_check_motions(self, a, b, validity=None) -> np.ndarray:
+        """The same edges checked by batches of configurations through ``validity`` (default its reference check).
+
+        Coarse to fine: every 2^L-th configuration (and the ends) first, then the ones
+        halfway between, ...; each configuration once, colliding edges dropped early.
+        """
+        validity = self.validity.reference if validity is None else validity
+        a = np.asarray(a, dtype=np.float64)
+        b = np.asarray(b, dtype=np.float64)
+        m = a.shape[0]
+        if m == 0:
+            return np.ones(0, dtype=bool)
         steps = self.steps(a, b)
         ok = np.ones(m, dtype=bool)
-        # coarse to fine: every 2^L-th configuration (and the ends) first, then the ones halfway between, ...
-        # so that most colliding edges are dropped after a few checks; each configuration is checked once
         stride = 1 << int(np.ceil(np.log2(max(int(steps.max()), 1))))
         first = True
         while stride >= 1 and ok.any():
@@ -177,7 +230,7 @@ class ChainMotionValidator(MotionValidator):
                 edge = np.concatenate([edge, ends])
                 k = np.concatenate([k, steps[ends]])
             t = (k / steps[edge])[:, None]
-            bad = ~self.validity(a[edge] + t * (b[edge] - a[edge]))
+            bad = ~validity(a[edge] + t * (b[edge] - a[edge]))
             ok[edge[bad]] = False
             stride //= 2
             first = False

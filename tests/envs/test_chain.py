@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 
 from lsd.cli import main
+from lsd_envs import _chain_kernel
 from lsd_envs.collision import FCLCapsuleWorld
 from lsd_envs.kinematics import Chain, chain_validity_numpy
+from lsd_envs.worlds import chain as chain_world
 from lsd_envs.worlds.chain import KEYS, ChainSpec, random_chain_world
 from lsd_envs.worlds.problem_io import planning_problem_from_dict
 from planners.conformance import check_result, planner_checks
@@ -109,6 +111,56 @@ def test_motion_check_is_conservative_at_ten_times_finer_resolution(spec):
     assert problem.motion.resolution == pytest.approx(spec.resolution / np.linalg.norm(spec.chain().reach()))
 
 
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_compiled_checks_equal_the_reference_on_states_and_edges(seed):
+    """The numba kernel accepts and rejects exactly what numpy kinematics + python-fcl do (states and edges)."""
+    spec = random_chain_world(np.random.default_rng(seed))
+    problem = spec.to_problem()
+    rng = np.random.default_rng(seed + 10)
+    q = problem.space.sample_uniform(20000, rng)
+    for validity in (problem.validity, problem.motion.validity):  # the exact radius and the motion check's r + δ/2
+        fast = validity(q)
+        assert 0.05 < fast.mean() < 0.95 and np.array_equal(fast, validity.reference(q))
+    free = q[problem.is_valid(q)]
+    a = free[:400]
+    b = a + rng.uniform(0.05, 0.6) * (free[400:800] - a)  # short to long edges, many free, many not
+    fast = problem.check_motions(a, b)
+    assert 0.1 < fast.mean() < 0.9
+    assert np.array_equal(fast, problem.motion.reference_check_motions(a, b))
+
+
+def test_undecided_configurations_are_decided_by_the_reference(spec, monkeypatch):
+    """Within the kernel's band (widened here so that most near contacts fall in it) python-fcl decides."""
+    problem = spec.to_problem()
+    q = problem.space.sample_uniform(3000, np.random.default_rng(6))
+    status = np.empty(len(q), dtype=np.int8)
+    monkeypatch.setattr(chain_world, "TOL_BOX", 0.05)
+    monkeypatch.setattr(chain_world, "TOL", 0.01)
+    _chain_kernel.chain_states(q, *problem.validity._kernel_args(), status)
+    assert (status == _chain_kernel.UNDECIDED).mean() > 0.1
+    assert np.array_equal(problem.is_valid(q), problem.validity.reference(q))
+    free = q[problem.is_valid(q)]
+    a, b = free[:100], free[100:200]
+    b = a + 0.3 * (b - a)
+    assert np.array_equal(problem.check_motions(a, b), problem.motion.reference_check_motions(a, b))
+
+
+def test_a_link_touching_a_box_is_decided_by_fcl(spec):
+    """A link axis exactly r from a box face is a tie: the kernel leaves it to FCL, like the reference check."""
+    chain = spec.chain()
+    q = np.zeros((1, 8))
+    tip = chain.forward(q)[0]  # straight along +x at y = z = 0.5, from x = 0.1 to 0.9
+    r = spec.link_radius
+    box = np.array([[[0.45, 0.5 + r, 0.4], [0.55, 0.7, 0.6]]])  # its face at y = 0.5 + r: touching
+    touch = ChainSpec(spec.bounds, spec.workspace, spec.base, spec.axes, spec.link_lengths, r, box, spec.start,
+                      spec.goal)
+    validity = touch.validity()
+    status = np.empty(1, dtype=np.int8)
+    _chain_kernel.chain_states(q, *validity._kernel_args(), status)
+    assert status[0] == _chain_kernel.UNDECIDED and tip[-1, 0] == pytest.approx(0.9)
+    assert validity(q)[0] == validity.reference(q)[0]
+
+
 @pytest.mark.slow
 def test_fmt_paths_recheck_at_ten_times_finer_resolution():
     spec = random_chain_world(np.random.default_rng(2))
@@ -122,19 +174,16 @@ def test_fmt_paths_recheck_at_ten_times_finer_resolution():
     assert numpy_valid(spec, pts).all()
 
 
-# The conformance chain (CI time): three small cubes away from the arm, checked at a 3x coarser resolution
-# (δ = 0.03; the default δ's conservativeness is tested above, and the suite re-checks every path 10x finer
-# than the planner's own resolution, whatever it is). PRM* connects nearly every pair in 8-D at these n, so it
-# gets 40 samples (≈ 800 edges) where the others get 120; the planner-only checks (budgets, bad input,
-# get_params) run on every planner in tests/planners/test_conformance.py as well.
-CONFORMANCE_RESOLUTION = 0.03
+# The conformance chain (CI time): three small cubes away from the arm, at the default resolution δ = 0.01
+# (the compiled check makes that cheap). PRM* connects nearly every pair in 8-D at these n, so it gets 40
+# samples (≈ 800 edges) where the others get 120; the planner-only checks (budgets, bad input, get_params)
+# run on every planner in tests/planners/test_conformance.py as well.
 CONFORMANCE_SAMPLES = {"prm": 40}
 
 
 def _easy_chain_problem():
     """Three small cubes away from the arm: every planner solves it with a few dozen samples."""
-    spec = random_chain_world(np.random.default_rng(0), n_boxes=3, side_range=(0.1, 0.12),
-                              resolution=CONFORMANCE_RESOLUTION)
+    spec = random_chain_world(np.random.default_rng(0), n_boxes=3, side_range=(0.1, 0.12))
     return spec.to_problem()
 
 
