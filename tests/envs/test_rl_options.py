@@ -21,8 +21,13 @@ VARIANTS = [
 ]
 
 
+SIGNED_AXES = {"lsd/Chain8-v0": 16, "lsd/MultiRobot3-v0": 12}
+
+
 def variants(env_id):
     extra = [{"goal": "position", "reward_type": "sparse", "collision": "stay", "rays": True}]
+    if env_id in SIGNED_AXES:  # rays in a joint space beyond 3-D: the 2·dim signed axes are the only count
+        return [{**v, "rays": SIGNED_AXES[env_id]} if v.get("rays") == 8 else v for v in VARIANTS]
     return VARIANTS + (extra if env_id in DOUBLE_INTEGRATOR else [])
 
 
