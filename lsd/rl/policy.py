@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import math
 from pathlib import Path
 
 import numpy as np
@@ -185,6 +186,17 @@ def load_policy(path) -> Policy:
         raise ModelFileError(f"{weights_path}: missing tensor {err.args[0]!r}") from None
 
 
+def _finite_or_null(value):
+    """``value`` with every NaN or infinity replaced by None (config.json stays strict JSON)."""
+    if isinstance(value, dict):
+        return {k: _finite_or_null(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_finite_or_null(v) for v in value]
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
 def save_policy(folder, weights: dict[str, np.ndarray], config: dict) -> Path:
     """Write ``policy.safetensors`` and ``config.json`` into ``folder`` (atomically, weights first).
 
@@ -200,9 +212,9 @@ def save_policy(folder, weights: dict[str, np.ndarray], config: dict) -> Path:
     folder.mkdir(parents=True, exist_ok=True)
     st_numpy = _safetensors_numpy()
     data = st_numpy.save({k: np.ascontiguousarray(v, dtype=np.float32) for k, v in sorted(weights.items())})
-    full = {"format": FORMAT, "format_version": FORMAT_VERSION, **config,
+    full = {"format": FORMAT, "format_version": FORMAT_VERSION, **_finite_or_null(config),
             "tensors": {"file": POLICY_FILE, "sha256": hashlib.sha256(data).hexdigest()}}
     Policy(st_numpy.load(data), full)  # what is written must load
     atomic_write_bytes(folder / POLICY_FILE, data)
-    atomic_write_bytes(folder / CONFIG_FILE, (json.dumps(full, indent=2, sort_keys=True) + "\n").encode())
+    atomic_write_bytes(folder / CONFIG_FILE, (json.dumps(full, indent=2, sort_keys=True, allow_nan=False) + "\n").encode())
     return folder
