@@ -36,7 +36,7 @@ def knn_count(n: int, dim: int, eta: float = 0.1) -> int:
 
 
 #: State pairs a memory estimate draws to count the edges of a graph it cannot count in closed form.
-PROBE_PAIRS = 100_000
+PROBE_PAIRS = 20_000
 #: ... when the closed form (an over-estimate for the double integrator) says more edges than this.
 PROBE_ABOVE_EDGES = 1e7
 
@@ -153,7 +153,7 @@ class Planner(ABC):
             return 2.0 * min(k, n_nodes - 1) * n_nodes
         conn = self.problem.connection
         ball = conn.unit_ball_measure() * radius ** conn.ball_dim
-        edges = memory.expected_edges(n_nodes, ball, self._free_measure())
+        edges = memory.expected_edges(n_nodes, ball, self._estimate_measure())
         if not getattr(conn, "straight", False) and edges > PROBE_ABOVE_EDGES:
             rng = np.random.default_rng(0x3E3)
             a = self.problem.space.sample_uniform(PROBE_PAIRS, rng)
@@ -161,6 +161,13 @@ class Planner(ABC):
             hits = int(np.count_nonzero(conn.costs(a, b) <= radius))
             edges = min(edges, (hits + 3.0) / PROBE_PAIRS * n_nodes * (n_nodes - 1))
         return edges
+
+    def _estimate_measure(self) -> float:
+        """μ(X_free) for a memory estimate, without new work: the sampler's or the problem's estimate when
+        there is one, else μ(X) (the radius formulas scale r^D with μ, so the expected degree does not change)."""
+        if getattr(self.sampler, "free_fraction", None) is not None or self.problem._free_measure is not None:
+            return self._free_measure()
+        return self.problem.space.measure
 
     def _coverage_estimate(self, n_samples: int) -> int:
         """The ``n`` of the radius formula before sampling: the uniform share of a λ-mixture, else all states."""

@@ -50,7 +50,7 @@ from planners.result import PlanResult, Status
 from planners.samplers.base import Sampler
 
 #: Edges per motion-check call when ``lazy=False`` checks every edge up front (the time limit is read between calls).
-CHECK_CHUNK = 1 << 16
+CHECK_CHUNK = 1 << 14
 #: The search's stop code when the time limit ends an edge check (beside the kernel's own codes).
 STOPPED = -1
 
@@ -120,7 +120,7 @@ class FMTStar(Planner):
         if self.neighbors == "knn":
             edges = self._expected_edges(n, None, self.k or self._knn(n))
         else:
-            r = self.radius or self.connection_radius(self._coverage_estimate(n_samples), self._free_measure())
+            r = self.radius or self.connection_radius(self._coverage_estimate(n_samples), self._estimate_measure())
             edges = self._expected_edges(n, r)
         return n * (8.0 * 4 * self.problem.dim + 128) + 80.0 * edges
 

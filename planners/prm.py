@@ -24,6 +24,7 @@ Example:
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 from scipy.sparse import csr_matrix
@@ -39,7 +40,7 @@ from planners.errors import InvalidInput
 from planners.result import PlanResult, Status
 from planners.samplers.base import Sampler
 
-#: Edges per motion-check call (the time limit is read between calls).
+#: Most edges per motion-check call (calls are sized to about 5 ms; the time limit is read between them).
 CHECK_CHUNK = 1 << 16
 
 
@@ -92,7 +93,7 @@ class PRMStar(Planner):
         if self.neighbors == "knn":
             edges = self._expected_edges(n, None, knn_count(n, self.problem.dim, self.eta))
         else:
-            r = self.radius or self.connection_radius(self._coverage_estimate(n_samples), self._free_measure())
+            r = self.radius or self.connection_radius(self._coverage_estimate(n_samples), self._estimate_measure())
             edges = self._expected_edges(n, r)
         return n * (8.0 * 4 * self.problem.dim + 160) + 136.0 * edges
 
@@ -188,10 +189,15 @@ class PRMStar(Planner):
         if todo.size:
             a, b = uniq[todo] // (1 << 31), uniq[todo] % (1 << 31)
             ok_todo = np.empty(todo.size, dtype=bool)
-            for lo in range(0, todo.size, CHECK_CHUNK):  # bounded memory; the deadline is read between chunks
+            lo, chunk = 0, 1024
+            while lo < todo.size:  # bounded memory; chunks of about 5 ms, the deadline read between them
                 poll()
-                ok_todo[lo:lo + CHECK_CHUNK] = problem.check_motions(states[a[lo:lo + CHECK_CHUNK]],
-                                                                     states[b[lo:lo + CHECK_CHUNK]])
+                t = time.perf_counter()
+                hi = min(lo + chunk, todo.size)
+                ok_todo[lo:hi] = problem.check_motions(states[a[lo:hi]], states[b[lo:hi]])
+                per_edge = max(time.perf_counter() - t, 1e-6) / (hi - lo)
+                chunk = int(min(max(0.005 / per_edge, 64), CHECK_CHUNK))
+                lo = hi
             ok_u[todo] = ok_todo
             poll()
             merged_keys = np.concatenate([checked["keys"], uniq[todo]])

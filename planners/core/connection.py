@@ -141,7 +141,7 @@ class ConnectionModel(ABC):
 BLOCKED_GRAPH_STATES = 20_000
 
 
-def pairs_in_blocks(z, radius: float, target_pairs: int = 1 << 17):
+def pairs_in_blocks(z, radius: float, target_pairs: int = 1 << 15):
     """Unordered pairs ``i < j`` of rows of ``z`` (n, k) within Euclidean ``radius``, as index arrays, in blocks.
 
     The pairs of ``cKDTree(z).query_pairs(radius)``, found a block of rows at a
@@ -152,7 +152,7 @@ def pairs_in_blocks(z, radius: float, target_pairs: int = 1 << 17):
     n = z.shape[0]
     tree = cKDTree(z)
     budget.poll()
-    lo, rows = 0, 256
+    lo, rows = 0, 16
     while lo < n:
         hi = min(n, lo + rows)
         found = cKDTree(z[lo:hi]).sparse_distance_matrix(tree, radius, output_type="ndarray")

@@ -74,7 +74,7 @@ class Sampler(ABC):
 
 
 #: Candidates per call of ``draw`` when a split draw may stop at a deadline (see ``rejection_fill``).
-SPLIT_DRAW = 1 << 16
+SPLIT_DRAW = 1 << 13
 
 
 def rejection_fill(draw, is_valid, n: int, max_rounds: int = 1000, what: str = "sampler", max_draws: int | None = None,
