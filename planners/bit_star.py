@@ -32,6 +32,7 @@ from planners.base import (
 )
 from planners.core.problem import PlanningProblem
 from planners.core.validation import RngLike, positive, positive_int
+from planners.prm import PRMStar
 from planners.result import PlanResult, Status
 from planners.samplers.base import Sampler
 
@@ -166,17 +167,8 @@ class BITStar(Planner):
         self.batch_size = positive_int(batch_size, "batch_size", minimum=1)
         self.eta = positive(eta, "eta", allow_zero=True)
 
-    @staticmethod
-    def radius_formula(n: int, dim: int, ratio: float, eta: float) -> float:
-        """PRM*'s radius (1+η)·2·(1+1/D)^(1/D)·ratio^(1/D)·(log n / n)^(1/D), as Gammell et al. 2015 use.
-
-        Example:
-            >>> from planners.bit_star import BITStar
-            >>> round(BITStar.radius_formula(1000, 2, 1.0, 0.1), 6)
-            0.223943
-        """
-        n = max(int(n), 2)
-        return (1 + eta) * 2 * (1 + 1 / dim) ** (1 / dim) * ratio ** (1 / dim) * (math.log(n) / n) ** (1 / dim)
+    #: PRM*'s radius constant, as Gammell et al. 2015 use it (see :meth:`PRMStar.radius_formula`)
+    radius_formula = staticmethod(PRMStar.radius_formula)
 
     # ------------------------------------------------------------------ heuristics
     def _goal_cost_radius(self, goal_states: np.ndarray) -> float:
