@@ -212,7 +212,7 @@ LAMBDA_SWEEP = Experiment(
     name="lambda-sweep", figure="Fig. 10",
     summary="The learned fraction λ ∈ {0, …, 1} on NarrowPassage (the spacecraft system is not built yet), FMT*.",
     runs=(Run("fmt", "lsd/NarrowPassage-v0", tuple(_label(lam) for lam in LAMBDAS), (100, 200, 500, 1000, 2000),
-              "fmt", "narrow_passage", problems=50, quick_budgets=(100, 300)),),
+              "fmt", "narrow_passage", problems=30, quick_budgets=(100, 300)),),
     claims=(Claim("λ ≥ 0.25 converge alike", _alike),
             Claim("λ ≥ 0.75 keep failing on a few problems as N grows", _high_lambda_fails),
             Claim("runtime rises quickly for λ above 0.5", _runtime_rises)),
