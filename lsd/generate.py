@@ -59,7 +59,7 @@ from lsd.outputs import check_output_dir
 from lsd_envs.registration import ENVS, make_env
 from planners.core.validation import positive_int
 from planners.errors import DatasetError, InvalidInput
-from planners.registry import PLANNERS
+from planners.registry import PLANNERS, planner_class
 from wrappers.samplers import SamplerSpec, check_model_dir, set_decoder_threads
 
 __all__ = ["DEFAULT_SHARD_SIZE", "GenerateConfig", "generate_dataset", "run_generate"]
@@ -200,6 +200,10 @@ def run_generate(config: GenerateConfig, *, progress: bool = True,
     model_sha = None
     if config.model is not None:
         model_sha = check_model_dir(config.model, config.env_id, config.env_kwargs, config.first_seed)["tensors"]["sha256"]
+    env = make_env(config.env_id, **config.env_kwargs)  # refuse work that cannot fit before writing anything
+    env.reset(seed=int(config.first_seed))
+    planner_class(config.planner)(env.unwrapped.problem).check_memory(config.n_samples)
+    env.close()
     directory = Path(config.out)
     directory.mkdir(parents=True, exist_ok=True)
     with DirectoryLock(directory, "lsd generate"):

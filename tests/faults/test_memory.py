@@ -189,3 +189,12 @@ def test_cli_train_refuses_huge_widths_and_batches(tmp_path, flags, shown):
 def test_geometric_env_refuses_a_grid_that_cannot_fit():
     with pytest.raises(InvalidInput, match="GiB"):
         GeometricEnv(dim=10)
+
+
+def test_cli_generate_refuses_1e8_samples_before_writing(tmp_path):
+    out = tmp_path / "g"
+    run = subprocess.run([sys.executable, "-m", "lsd", "generate", "--env", "lsd/Geometric2D-v0", "--problems", "2",
+                          "--samples", "100000000", "--out", str(out), "--workers", "1", "--no-progress"],
+                         capture_output=True, text=True, timeout=120)
+    assert run.returncode == 2 and "--samples" in run.stderr and "memory" in run.stderr, run.stderr
+    assert not out.exists()
