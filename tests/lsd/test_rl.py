@@ -198,3 +198,24 @@ def test_shipped_policies_load_for_their_envs():
         if folder is not None:
             assert check_rl([str(folder)], SHIPPED_POLICIES[name]) == [f"rl:{load_policy(folder).algo}"]
             assert (folder / "learning_curve.csv").is_file()
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("algo, extra, kwargs", [
+    ("ppo", [], {"n_steps": 64, "batch_size": 32, "n_epochs": 1, "net_arch": [16]}),
+    ("tqc", ["--her"], TINY),
+])
+def test_every_algorithm_trains_exports_and_rolls_out(tmp_path, algo, extra, kwargs):
+    """PPO and TQC (sb3-contrib) through the same train -> policy files -> lsd evaluate --rl path as SAC."""
+    if algo == "tqc":
+        pytest.importorskip("sb3_contrib")
+    run = tmp_path / "run"
+    assert main(["rl", "train", "--env", "lsd/Geometric2D-v0", "--algo", algo, *extra, "--steps", "300",
+                 "--out", str(run), "--eval-every", "300", "--eval-episodes", "2", "--algo-kwargs",
+                 json.dumps(kwargs), "--quiet"]) == 0
+    assert json.loads((run / "config.json").read_text())["algo"] == algo
+    out = tmp_path / "eval"
+    assert main(["evaluate", "--env", "lsd/Geometric2D-v0", "--samplers", "uniform", "--samples", "50",
+                 "--problems", "2", "--first-seed", "100000", "--rl", str(run), "--out", str(out), "--quiet"]) == 0
+    rows = [r for r in read_results(out / "results.csv") if r["sampler"] == f"rl:{algo}"]
+    assert len(rows) == 2 and all(r["n_samples"] == 0 and r["collision_checks"] > 0 for r in rows)
