@@ -3,7 +3,7 @@
 Example:
     >>> from lsd.shipped import SHIPPED, shipped_model_dir
     >>> sorted(SHIPPED)
-    ['geometric2d', 'narrow_passage']
+    ['geometric2d', 'multirobot3', 'narrow_passage']
     >>> (shipped_model_dir("geometric2d") / "config.json").is_file()
     True
 """
@@ -18,7 +18,8 @@ from planners.errors import InvalidInput, ModelFileError
 __all__ = ["SHIPPED", "shipped_models_dir", "shipped_model_dir"]
 
 #: shipped model folder name -> the env id it was trained for
-SHIPPED = {"geometric2d": "lsd/Geometric2D-v0", "narrow_passage": "lsd/NarrowPassage-v0"}
+SHIPPED = {"geometric2d": "lsd/Geometric2D-v0", "narrow_passage": "lsd/NarrowPassage-v0",
+           "multirobot3": "lsd/MultiRobot3-v0"}
 
 
 def shipped_models_dir() -> Path:
