@@ -37,5 +37,5 @@ rm -rf lsd/models/geometric2d/checkpoints lsd/models/narrow_passage/checkpoints
 cp data/geo2d_10k/manifest.json lsd/models/geometric2d/data_manifest.json
 cp data/np_boot3/manifest.json lsd/models/narrow_passage/data_manifest.json
 
-# --- MultiRobot3 (iterative retraining) and Chain8: their own script, with its budgets (RESULTS section 7)
+# --- MultiRobot3 (iterative retraining) and Chain8: their own script, with its budgets (RESULTS section 8)
 bash scripts/make_multirobot3.sh
