@@ -68,7 +68,7 @@ def run(problems: int, budgets: list[float], first_seed: int, lam: float) -> lis
             for arm in ("ompl-default", f"learned:{lam}"):
                 setup = simple_setup(point, "PRMstar", seed=seed)
                 if arm != "ompl-default":
-                    def mixture(seed=seed):
+                    def mixture(seed=seed, base=base, point=point):
                         learned = make_sampler(f"learned:{lam}", base.problem, seed=seed, model=model,
                                                conditioning=base.conditioning_vector())
                         return MixtureSampler.with_uniform(Positions(learned.primary, 3), point, lam=lam, seed=seed)
