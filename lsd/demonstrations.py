@@ -89,7 +89,7 @@ import numpy as np
 from lsd.seeding import demonstration_run_seed
 from lsd_envs.registration import make_env
 from planners.core.validation import positive_int
-from planners.errors import InvalidInput
+from planners.errors import InvalidInput, SamplerExhausted
 from planners.registry import planner_class
 from wrappers.samplers import make_sampler
 
@@ -220,7 +220,10 @@ def solve_demonstration(env_id: str, env_kwargs: dict, seed: int, planner: str =
     best = None
     for r in range(runs):
         rs = demonstration_run_seed(seed, r)
-        result = cls(problem, _run_sampler(sampler, model, env, rs), seed=rs).solve(n_samples=n_samples)
+        try:
+            result = cls(problem, _run_sampler(sampler, model, env, rs), seed=rs).solve(n_samples=n_samples)
+        except SamplerExhausted:  # the bootstrapping model draws almost nothing valid here: this run is unsolved
+            continue
         if result.success:
             run_costs[r] = result.cost
             if best is None or result.cost < best.cost:

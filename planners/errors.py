@@ -28,6 +28,7 @@ __all__ = [
     "MissingDependency",
     "ModelFileError",
     "ProblemFileError",
+    "SamplerExhausted",
     "format_value",
 ]
 
@@ -88,6 +89,14 @@ def _gib(n: float) -> str:
         if n >= size:
             return f"{n / size:.1f} {unit}"
     return f"{int(n)} B"
+
+
+class SamplerExhausted(InvalidInput):
+    """A sampler found too few valid states within its draw budget (a model whose draws are almost all invalid).
+
+    On one problem this is an outcome of that run (pipelines record it as not solved); a
+    model that does it everywhere is broken, and every row then says so.
+    """
 
 
 class InvalidProblem(InvalidInput):

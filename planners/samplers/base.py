@@ -23,7 +23,7 @@ import numpy as np
 
 from planners.core import budget as budget_polls
 from planners.core.validation import RngLike, as_generator, positive_int
-from planners.errors import InvalidInput
+from planners.errors import SamplerExhausted
 
 
 class Sampler(ABC):
@@ -116,7 +116,9 @@ def rejection_fill(draw, is_valid, n: int, max_rounds: int = 1000, what: str = "
         rate = max(got / drawn, 1e-3)
         batch = int(min(max((n - got) / rate * 1.2, 16), 1 << 20))
     if got < n:
-        raise InvalidInput(what, f"to find {n} valid states in {drawn} draws",
-                           f"{got} valid (acceptance {got / max(drawn, 1):.2e})")
+        err = SamplerExhausted(what, f"to find {n} valid states in {drawn} draws",
+                               f"{got} valid (acceptance {got / max(drawn, 1):.2e})")
+        err.drawn, err.valid = drawn, got
+        raise err
     out = np.concatenate(chunks)[:n] if chunks else np.zeros((0, 0))
     return out, drawn, got

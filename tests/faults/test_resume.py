@@ -112,3 +112,23 @@ def test_eval_config_records_what_defines_the_results(lsd, tmp_path):
     assert lsd(*evaluate_args(out))[0] == 0
     record = json.loads((out / "eval_config.json").read_text())
     assert record["samplers"] == ["uniform", "hybrid"] and "workers" not in record
+
+
+# ------------------------------------------------------------------ a model that draws nothing valid on one problem
+def test_a_sampler_exhausted_on_a_problem_is_a_row_not_the_end_of_the_job(tmp_path, monkeypatch):
+    """The learned sampler gives up on a problem where its draws are (almost) all invalid: that run is not
+    solved, the job goes on (found by the MultiRobot3 evaluation, which stopped at problem 82 of 100)."""
+    import numpy as np
+
+    from lsd.evaluate import evaluate_problem
+    from lsd.shipped import shipped_model_dir
+    from wrappers.learned_sampler import LearnedSampler
+
+    real = LearnedSampler._draw
+    monkeypatch.setattr(LearnedSampler, "_draw", lambda self, k: np.full((k, self.dim), -5.0))  # all out of bounds
+    rows = evaluate_problem({"index": 0, "seed": 100_000, "env_id": ENV, "samplers": ["uniform", "learned:0.5"],
+                             "budgets": [500], "planner": "fmt", "model": str(shipped_model_dir("geometric2d"))})
+    monkeypatch.setattr(LearnedSampler, "_draw", real)
+    uniform, learned = rows
+    assert uniform["success"] and not learned["success"]
+    assert learned["status"] == "not solved" and learned["rejection_rate"] == 1.0 and learned["time_s"] > 0
