@@ -118,7 +118,7 @@ def _exit_when_orphaned(parent: int) -> None:
 def _portable_error(err: BaseException) -> BaseException:
     """``err`` if it survives pickling (the parent re-raises it as is), else a RuntimeError with its traceback."""
     try:
-        pickle.loads(pickle.dumps(err))
+        pickle.loads(pickle.dumps(err))  # a round trip of our own in-memory exception; no file is ever unpickled
         return err
     except Exception:  # noqa: BLE001 - whatever fails to pickle goes back as text
         text = "".join(traceback.format_exception(err)).rstrip()
