@@ -101,16 +101,23 @@ GEOMETRIC = Experiment(
 
 # ------------------------------------------------------------------ Figs. 6–7: narrow passage
 def _order_of_magnitude(rows_by_run) -> tuple[str, bool | None]:
-    """The smallest N at which learned:0.5 reaches uniform's success at the largest N; ratio >= 5 ("about 10x")."""
+    """Samples each needs for the same success: the smallest N at which uniform and learned:0.5 solve >= 90%;
+    the claim holds at a ratio >= 5 ("about an order of magnitude")."""
     rows = rows_by_run["fmt"]
     us, ls = table(rows, "uniform", "success"), table(rows, "learned:0.5", "success")
+
+    def first(success: dict, level: float):
+        return next((n for n in sorted(success) if success[n] >= level - 1e-9), None)
+
+    nu, nl = first(us, 0.9), first(ls, 0.9)
     top = max(us)
-    reached = [n for n in sorted(ls) if ls[n] >= us[top] - 1e-9]
-    if not reached:
-        return f"learned:0.5 never reaches uniform's {us[top]:.0%} at N = {top}", False
-    ratio = top / reached[0]
-    return (f"uniform at N = {top}: {us[top]:.0%} solved; learned:0.5 reaches it at N = {reached[0]} "
-            f"({ratio:.0f}× fewer samples)", ratio >= 5)
+    text = (f"≥ 90% solved: uniform from N = {nu}, learned:0.5 from N = {nl}; at N = {top} uniform solves "
+            f"{us[top]:.0%}, which learned:0.5 reaches from N = {first(ls, us[top])} and uniform itself from "
+            f"N = {first(us, us[top])}")
+    if nu is None or nl is None:
+        return text, None if nu is None else False
+    ratio = nu / nl
+    return f"{text} ({ratio:.1f}× fewer samples for 90%)", ratio >= 5
 
 
 def _cost_converges(rows_by_run) -> tuple[str, bool | None]:
