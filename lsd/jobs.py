@@ -170,7 +170,12 @@ class _LocalPool:
         while head < n:
             for w, conn in enumerate(self.conns):
                 while sent < n and len(self.queued[w]) < self.prefetch and sent - head < window:
-                    conn.send((sent, tasks[sent]))
+                    try:
+                        conn.send((sent, tasks[sent]))
+                    except OSError:  # the worker is gone (its pipe closed): its sentinel reports it below
+                        self.queued[w].append(sent)
+                        sent += 1
+                        break
                     self.queued[w].append(sent)
                     sent += 1
             by_conn = {c: w for w, c in enumerate(self.conns)}
@@ -181,20 +186,20 @@ class _LocalPool:
                     w = by_conn[obj]
                     try:
                         index, ok, value = obj.recv()
-                    except EOFError:
+                    except (EOFError, OSError):
                         continue  # its sentinel reports the death
                     self.queued[w].remove(index)
                     if not ok:
                         raise value
                     done[index] = value
-                elif self.queued[by_sentinel[obj]]:
+                else:  # a worker ended before it was asked to: every death is a failure of the job
                     w = by_sentinel[obj]
                     proc = self.procs[w]
                     proc.join(0.1)
+                    doing = (f"while computing task {self.queued[w][0]} ({_describe(tasks[self.queued[w][0]])})"
+                             if self.queued[w] else "while idle")
                     raise WorkerFailed(f"a worker process (pid {proc.pid}) died with exit code {proc.exitcode} "
-                                       f"while computing task {self.queued[w][0]} "
-                                       f"({_describe(tasks[self.queued[w][0]])}); finished parts are kept, "
-                                       "run the same command again to resume")
+                                       f"{doing}; finished parts are kept, run the same command again to resume")
             while head in done:
                 yield done.pop(head)
                 head += 1
