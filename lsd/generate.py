@@ -200,14 +200,15 @@ def run_generate(config: GenerateConfig, *, progress: bool = True,
     model_sha = None
     if config.model is not None:
         model_sha = check_model_dir(config.model, config.env_id, config.env_kwargs, config.first_seed)["tensors"]["sha256"]
-    env = make_env(config.env_id, **config.env_kwargs)  # refuse work that cannot fit before writing anything
+    # the first problem checks the env and its kwargs here (not in a worker), refuses work that cannot fit
+    # before anything is written, and tells the shapes
+    env = make_env(config.env_id, **config.env_kwargs)
     env.reset(seed=int(config.first_seed))
     planner_class(config.planner)(env.unwrapped.problem).check_memory(config.n_samples)
-    env.close()
     directory = Path(config.out)
     directory.mkdir(parents=True, exist_ok=True)
     with DirectoryLock(directory, "lsd generate"):
-        return _generate(config, directory, config.settings(model_sha), progress, on_shard)
+        return _generate(config, directory, config.settings(model_sha), env.unwrapped, progress, on_shard)
 
 
 def _start(config: GenerateConfig, directory: Path, settings: dict) -> dict | None:
@@ -257,17 +258,14 @@ def _finished_shards(directory: Path, manifest: dict) -> dict[int, dict]:
     return done
 
 
-def _generate(config: GenerateConfig, directory: Path, settings: dict, progress: bool, on_shard) -> dict:
-    """The body of :func:`run_generate`, ``directory`` locked."""
+def _generate(config: GenerateConfig, directory: Path, settings: dict, first, progress: bool, on_shard) -> dict:
+    """The body of :func:`run_generate`, ``directory`` locked; ``first`` is the unwrapped env on the first problem."""
     manifest = _start(config, directory, settings)
-    # the first problem tells the shapes (and checks the env and its kwargs here, not in a worker)
-    env = make_env(config.env_id, **config.env_kwargs)
-    env.reset(seed=int(config.first_seed))
-    d = env.unwrapped.problem.dim
-    y_dim = int(np.asarray(env.unwrapped.conditioning_vector()).size)
+    d = first.problem.dim
+    y_dim = int(np.asarray(first.conditioning_vector()).size)
     n_shards = -(-config.n_problems // config.shard_size)
     if manifest is None:
-        manifest = new_manifest(settings, env.unwrapped, n_shards)
+        manifest = new_manifest(settings, first, n_shards)
     write_manifest(directory, manifest)
     done = _finished_shards(directory, manifest)
 
