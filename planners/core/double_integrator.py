@@ -236,6 +236,11 @@ class DoubleIntegrator(ConnectionModel):
             velocities = np.where(still, v0, velocities)
         return positions, velocities, controls
 
+    def trajectory_states(self, a, b, t, T=None) -> np.ndarray:
+        """States ``(p, v)`` along each connection at times ``t`` (s,) or (m, s): shape (m, s, 2k) (see :meth:`trajectory`)."""
+        pos, vel, _ = self.trajectory(a, b, t, T)
+        return np.concatenate([pos, vel], axis=2)
+
     def _control_coefficients(self, a, b, T):
         """``c0``, ``c1`` (m, k) of ``u(t) = c0 + c1 t``; zero where ``T == 0``."""
         k = self.k
@@ -289,18 +294,26 @@ class DoubleIntegrator(ConnectionModel):
     def _discretize_plan(self, a, b, resolution: float):
         """Optimal times, control coefficients and time steps of each trajectory (see :meth:`discretize`)."""
         resolution = positive(resolution, "resolution")
-        k = self.k
         T = solve(a, b, self._sqrt_w)[1]
         c0, c1 = self._control_coefficients(a, b, T)
-        v0, v1 = a[:, k:], b[:, k:]
+        vmax = self.speed_bounds(a, b, T, c0, c1)
+        steps = np.maximum(np.ceil(T * vmax / resolution * (1 + _SLACK)), 1).astype(np.int64)
+        return T, c0, c1, steps
+
+    def speed_bounds(self, a, b, T, c0, c1) -> np.ndarray:
+        """``V = √Σ_i max_t |v_i(t)|²`` over [0, T] of each trajectory (its control coefficients ``c0``, ``c1``): (m,).
+
+        Per axis the exact maximum of ``|v_i(t)|`` (a quadratic: the ends and the vertex),
+        so ``T·V`` bounds the trajectory's length in position.
+        """
+        k = self.k
+        v0, v1 = a[:, k:2 * k], b[:, k:2 * k]
         with np.errstate(divide="ignore", invalid="ignore"):
             tv = np.where(c1 != 0, -c0 / c1, -1.0)
         inside = (tv > 0) & (tv < T[:, None])
         tv = np.where(inside, tv, 0.0)
         vv = np.where(inside, np.abs(v0 + c0 * tv + 0.5 * c1 * tv**2), 0.0)
-        vmax = np.sqrt(np.sum(np.maximum(np.maximum(np.abs(v0), np.abs(v1)), vv) ** 2, axis=1))
-        steps = np.maximum(np.ceil(T * vmax / resolution * (1 + _SLACK)), 1).astype(np.int64)
-        return T, c0, c1, steps
+        return np.sqrt(np.sum(np.maximum(np.maximum(np.abs(v0), np.abs(v1)), vv) ** 2, axis=1))
 
     def _discretize_points(self, a, b, T, c0, c1, steps):
         """The states of :meth:`discretize` from its plan (the trajectories ``a[i] -> b[i]``)."""

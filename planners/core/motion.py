@@ -187,18 +187,33 @@ class ConservativeMotionValidator(DiscreteMotionValidator):
     def check_motions(self, a, b) -> np.ndarray:
         ok = super().check_motions(a, b)
         if ok.any():
-            ok[ok] = self._velocity_in_bounds(np.asarray(a, dtype=np.float64)[ok], np.asarray(b, dtype=np.float64)[ok])
+            sel = np.flatnonzero(ok)
+            ok[sel] = velocity_in_bounds(self.connection, np.asarray(a, dtype=np.float64)[sel],
+                                         np.asarray(b, dtype=np.float64)[sel], self.vmin, self.vmax)
         return ok
 
     def _velocity_in_bounds(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """Whether each trajectory's velocity stays in bounds between its (checked) ends: (m,) bool."""
-        T = self.connection.optimal_times(a, b)
-        _, _, u = self.connection.trajectory(a, b, np.stack([np.zeros_like(T), T], axis=1), T)
-        c0 = u[:, 0]
-        c1 = (u[:, 1] - c0) / np.where(T > 0, T, 1.0)[:, None]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            tv = np.where(c1 != 0, -c0 / c1, -1.0)
-        inside = (tv > 0) & (tv < T[:, None])
-        tv = np.where(inside, tv, 0.0)
-        peak = a[:, self.connection.k:] + c0 * tv + 0.5 * c1 * tv * tv
-        return np.all(~inside | ((peak >= self.vmin) & (peak <= self.vmax)), axis=1)
+        return velocity_in_bounds(self.connection, a, b, self.vmin, self.vmax)
+
+
+def velocity_in_bounds(di, a: np.ndarray, b: np.ndarray, vmin, vmax) -> np.ndarray:
+    """Whether each double-integrator trajectory's velocity stays in ``[vmin, vmax]`` between its ends: (m,) bool.
+
+    ``di`` is the :class:`~planners.core.double_integrator.DoubleIntegrator`; ``a``, ``b`` (m, ≥ 2k)
+    hold the body's ``(p, v)`` first (further coordinates are ignored). Per axis the velocity is
+    a quadratic in time, tested exactly at its vertex when that lies inside (0, T*); the ends
+    are the states themselves, checked by the caller.
+    """
+    k = di.k
+    a, b = np.ascontiguousarray(a[:, :2 * k]), np.ascontiguousarray(b[:, :2 * k])
+    T = di.optimal_times(a, b)
+    _, _, u = di.trajectory(a, b, np.stack([np.zeros_like(T), T], axis=1), T)
+    c0 = u[:, 0]
+    c1 = (u[:, 1] - c0) / np.where(T > 0, T, 1.0)[:, None]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tv = np.where(c1 != 0, -c0 / c1, -1.0)
+    inside = (tv > 0) & (tv < T[:, None])
+    tv = np.where(inside, tv, 0.0)
+    peak = a[:, k:] + c0 * tv + 0.5 * c1 * tv * tv
+    return np.all(~inside | ((peak >= vmin) & (peak <= vmax)), axis=1)
