@@ -62,10 +62,10 @@ spread evenly along the solution, both ends included (phases
 
 * straight-line problems (``connection.straight``): evenly in arc length along
   the waypoint polyline;
-* dynamical systems whose model has ``optimal_times`` and ``trajectory`` (the
-  double integrator, an asymmetric connection): evenly in *time* along the
-  optimal trajectories of the path's edges, positions and velocities from the
-  closed-form trajectory;
+* dynamical systems whose model has ``optimal_times`` and ``trajectory_states``
+  (the double integrator, with or without kinematic joints: asymmetric
+  connections): evenly in *time* along the optimal trajectories of the path's
+  edges, the states from the closed-form trajectory;
 * any other model: evenly in arc length along the model's discretized path.
 
 Each row is paired with ``env.unwrapped.conditioning_vector()``.
@@ -158,15 +158,14 @@ def demonstration_states(problem, path, k: int) -> tuple[np.ndarray, np.ndarray,
         return np.repeat(path, k, axis=0), phase, "arc_length"
     if getattr(conn, "straight", False):
         return _along_polyline(path, phase), phase, "arc_length"
-    if hasattr(conn, "optimal_times") and hasattr(conn, "trajectory"):
+    if hasattr(conn, "optimal_times") and hasattr(conn, "trajectory_states"):
         a, b = path[:-1], path[1:]
         T = np.asarray(conn.optimal_times(a, b), dtype=np.float64)
         cum = np.concatenate([[0.0], np.cumsum(T)])
         t = phase * cum[-1]
         i = _locate(cum, t)
         local = np.clip(t - cum[i], 0.0, T[i])
-        pos, vel, _ = conn.trajectory(a[i], b[i], local[:, None], T=T[i])
-        out = np.hstack([pos[:, 0], vel[:, 0]])
+        out = conn.trajectory_states(a[i], b[i], local[:, None], T=T[i])[:, 0]
         out[phase >= 1.0] = path[-1]
         out[phase <= 0.0] = path[0]
         return out, phase, "time"

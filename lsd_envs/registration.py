@@ -44,6 +44,8 @@ ENVS: dict[str, tuple[str, dict, int, str]] = {
                       "8-DoF kinematic chain (capsule links, python-fcl) among 10 random cubes in [0,1]^3"),
     "lsd/MultiRobot3-v0": ("lsd_envs.envs.multirobot:MultiRobotEnv", {}, 200,
                            "three disc robots in [0,1]^2 among 6 boxes, planned jointly, exact motion checks"),
+    "lsd/Spacecraft-v0": ("lsd_envs.envs.spacecraft:SpacecraftEnv", {}, 200,
+                          "12-D debris recovery: double-integrator cube with two 3-DoF arms among 20 asteroids"),
 }
 
 

@@ -128,13 +128,17 @@ def draw_scene(ax, problem: PlanningProblem, samples=None, path=None, title: str
 
     ``scene["kind"] == "chain"``: boxes, the chain at the start (red) and the goal
     (blue), configurations along ``path`` (orange) and the tip's trajectory, on 3-D
-    axes; samples as tip positions. ``"multirobot"``: boxes, each robot's start disc,
+    axes; samples as tip positions. ``"spacecraft"``: asteroids, the debris, the robot (body
+    and arms) at the start (red) and the goal (blue), the body's path; samples as body
+    positions. ``"multirobot"``: boxes, each robot's start disc,
     goal disc and trajectory in its own colour, samples as robot positions.
     """
     scene = problem.scene
-    boxes = np.asarray(scene["boxes"])
     ws = np.asarray(scene["workspace"])
-    if scene["kind"] == "chain":
+    boxes = np.asarray(scene.get("boxes", np.zeros((0, 2, 3))))
+    if scene["kind"] == "spacecraft":
+        _draw_spacecraft(ax, problem, scene, samples, path)
+    elif scene["kind"] == "chain":
         chain = scene["chain"]
         for blo, bhi in boxes:
             _draw_box3d(ax, blo, bhi)
@@ -178,12 +182,45 @@ def draw_scene(ax, problem: PlanningProblem, samples=None, path=None, title: str
         ax.set_title(title, fontsize=9)
 
 
+def _draw_robot(ax, arms, state, color, lw=1.5):
+    """The spacecraft at ``state``: the body cube's edges and both arms."""
+    p, h = state[:3], 0.5 * arms.body_size
+    corners = np.array([[x, y, z] for x in (-h, h) for y in (-h, h) for z in (-h, h)]) + p
+    for i in range(8):
+        for j in range(i + 1, 8):
+            if np.sum(np.abs(corners[i] - corners[j]) > 1e-12) == 1:
+                ax.plot(*corners[[i, j]].T, color=color, lw=0.8 * lw)
+    for arm in arms.points(state[None])[0]:
+        ax.plot(arm[:, 0], arm[:, 1], arm[:, 2], "-o", color="k", lw=lw, ms=1.5)
+
+
+def _draw_spacecraft(ax, problem, scene, samples, path) -> None:
+    """Asteroids (blue spheres), debris (green), the robot at the start (red) and the goal (blue), body path."""
+    u, v = np.mgrid[0:2 * np.pi:12j, 0:np.pi:7j]
+    for cx, cy, cz, r in np.asarray(scene["asteroids"]):
+        ax.plot_surface(cx + r * np.cos(u) * np.sin(v), cy + r * np.sin(u) * np.sin(v), cz + r * np.cos(v),
+                        color="tab:blue", alpha=0.35, linewidth=0)
+    debris = np.asarray(scene["debris"])
+    ax.scatter(*debris[:, None], s=25, c="tab:green", marker="*", depthshade=False)
+    if samples is not None and len(samples):
+        s = np.asarray(samples)[:2000]
+        ax.scatter(s[:, 0], s[:, 1], s[:, 2], s=2, c="tab:purple", alpha=0.4, depthshade=False)
+    if path is not None and len(path) > 1:
+        pts = np.asarray(path)
+        ax.plot(pts[:, 0], pts[:, 1], pts[:, 2], color="tab:orange", lw=1.5)
+    _draw_robot(ax, scene["arms"], problem.start, "red")
+    _draw_robot(ax, scene["arms"], problem.goal.center, "blue")
+    ax.set_xlim(0, 1)
+    ax.set_ylim(0, 1)
+    ax.set_zlim(0, 1)
+
+
 def new_axes(problem: PlanningProblem, size: int = 400, dpi: int = 100):
     """A figure (with an Agg canvas, outside pyplot) and axes suited to the problem (3-D for 3-D box worlds)."""
     fig = Figure(figsize=(size / dpi, size / dpi), dpi=dpi)
     FigureCanvasAgg(fig)
     scene = getattr(problem, "scene", None)
-    if (scene is None and _workspace_dims(problem).size == 3) or (scene is not None and scene["kind"] == "chain"):
+    if (scene is None and _workspace_dims(problem).size == 3) or (scene is not None and scene["kind"] != "multirobot"):
         ax = fig.add_subplot(111, projection="3d")
     else:
         ax = fig.add_axes([0.03, 0.03, 0.94, 0.91])

@@ -3,7 +3,8 @@
 They show what learning adds: :class:`StraightController` heads straight for the
 goal at the largest admissible action (geometric envs: a velocity along the line
 to the goal, shortened so it does not overshoot; double integrators: a
-critically damped PD law towards the goal state, scaled into the action box);
+critically damped PD law towards the goal state, scaled into the action box;
+the spacecraft: that PD law for its body, its joints straight to the goal's angles);
 :class:`RandomController` draws uniform actions. Both have ``label``, ``start(env,
 seed)`` and ``act(obs)``, as a loaded :class:`~lsd.rl.policy.Policy` does.
 
@@ -50,14 +51,23 @@ class StraightController:
         env = self.env
         goal = env.problem.goal.center
         state = np.asarray(obs["observation"], np.float64)
+        if hasattr(env, "joint_speed"):  # the spacecraft: PD for the body, joints straight to the goal's angles
+            acc = self.omega**2 * (goal[:3] - state[:3]) + 2 * self.omega * (goal[3:6] - state[3:6])
+            return np.concatenate([_saturate(acc / env.max_accel),
+                                   _saturate((goal[6:] - state[6:]) / (env.joint_speed * env.dt))])
         if hasattr(env, "position_dims"):
             k = env.position_dims
             acc = self.omega**2 * (goal[:k] - state[:k]) + 2 * self.omega * (goal[k:] - state[k:])
             raw = acc / env.max_accel
         else:
             raw = (goal - state) / (env.max_speed * env.dt)
-        peak = float(np.abs(raw).max())
-        return (raw / peak if peak > 1 else raw).astype(np.float32)
+        return _saturate(raw)
+
+
+def _saturate(raw: np.ndarray) -> np.ndarray:
+    """``raw`` scaled down (direction kept) into the action box [−1, 1], as float32."""
+    peak = float(np.abs(raw).max())
+    return (raw / peak if peak > 1 else raw).astype(np.float32)
 
 
 class RandomController:

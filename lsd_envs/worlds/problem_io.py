@@ -35,6 +35,7 @@ from lsd_envs.worlds.json_numbers import MAX_MAGNITUDE, MIN_WIDTH, is_json_numbe
 from lsd_envs.worlds.maze import MazeSpec
 from lsd_envs.worlds.multirobot import MultiRobotSpec
 from lsd_envs.worlds.narrow_passage import NarrowPassageSpec
+from lsd_envs.worlds.spacecraft import SpacecraftSpec
 from planners.core.files import write_json_atomic  # noqa: F401  (re-exported)
 from planners.errors import ProblemFileError
 
@@ -47,7 +48,7 @@ DOUBLE_INTEGRATOR_WORLDS: dict[str, type[DoubleIntegratorWorld]] = {
 }
 
 #: ``"system"`` of a problem file with its own schema -> its spec class (``from_dict``, ``to_problem``)
-SYSTEMS: dict[str, type] = {"chain": ChainSpec, "multirobot": MultiRobotSpec}
+SYSTEMS: dict[str, type] = {"chain": ChainSpec, "multirobot": MultiRobotSpec, "spacecraft": SpacecraftSpec}
 
 
 def _vector(data: dict, key: str, dim: int, path) -> np.ndarray:

@@ -42,6 +42,9 @@ PINS = {
     ("lsd/MultiRobot3-v0", 0): ("f67d8059800c338f", "bbdbc91fcd2fad3e"),
     ("lsd/MultiRobot3-v0", 1): ("a736d1034af912ed", "ad2edca63ac9d71d"),
     ("lsd/MultiRobot3-v0", 7): ("b25eb9128c90ffd5", "4ee580541d970744"),
+    ("lsd/Spacecraft-v0", 0): ("4edf0b638158a4e9", "d04dde40b24f308f"),
+    ("lsd/Spacecraft-v0", 1): ("4413dcb0397eb5ff", "fbefc56e70ed523d"),
+    ("lsd/Spacecraft-v0", 7): ("ec335141d667f10f", "6a08b635891b259f"),
 }
 
 

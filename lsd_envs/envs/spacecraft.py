@@ -1,0 +1,220 @@
+"""Spacecraft debris recovery: a double-integrator cube with two 3-DoF arms among asteroids (the paper's 12-D system)."""
+
+from __future__ import annotations
+
+import numpy as np
+from gymnasium import spaces
+
+from lsd_envs.arms import STATE_DIM
+from lsd_envs.envs.base import PlanningEnv
+from lsd_envs.worlds.spacecraft import (
+    N_ASTEROIDS,
+    RESOLUTION,
+    SYSTEM,
+    SpacecraftSpec,
+    random_spacecraft_world,
+    spacecraft_bounds,
+)
+from planners.core.problem import PlanningProblem
+from planners.core.validation import positive
+from planners.errors import InvalidInput
+
+GOAL_DIM = 5  #: achieved/desired goal: the end effectors' midpoint (3), their gap, the body's largest speed
+
+
+class SpacecraftEnv(PlanningEnv):
+    """## Description
+
+    A cube spacecraft (side 0.1) with double-integrator dynamics and two massless
+    3-DoF arms must reach a piece of debris and hold it between its end effectors,
+    through a field of ``n_asteroids`` (20) spherical asteroids in [0, 1]³
+    (:mod:`lsd_envs.worlds.spacecraft` has the kinematics, the distribution, the
+    goal region and the JSON). The state (12) is the body position and velocity
+    and the arms' angles ``(α, β₁, β₂)`` left then right, in [−π/2, π/2]. Planners
+    connect states by the body's exact 2PBVP with the arms moving linearly (cost
+    ``T + ∫uᵀu + 0.5·Σ|Δθ|``), checked conservatively.
+
+    ## Action Space
+
+    ``Box(-1, 1, (9,))``: the body's acceleration (3, times ``max_accel`` = 2) and the
+    six joint rates (times ``joint_speed`` = 2 rad/s), held for ``dt`` (0.05 s).
+
+    ## Observation Space
+
+    A flat ``Dict`` of float32 arrays: ``observation`` the state (12); ``achieved_goal``
+    (5) the end effectors' midpoint, their distance and the body's largest speed
+    ``max|v_i|``; ``desired_goal`` (5) the debris, ``max_gap`` and ``max_speed`` (the goal
+    is reached when the midpoint is within ``grip_tolerance`` of the first three and
+    the other two are at most theirs); ``start`` (12); ``debris`` (3); ``asteroids``
+    the spheres ``(cx, cy, cz, r)`` flattened (4·n_asteroids).
+
+    ## Rewards
+
+    ``reward_type="cost"`` (default): ``−(step cost dt·(1 + ‖a‖²) + 0.5·Σ|Δθ|)``,
+    ``−collision_penalty`` on a collision, ``+goal_bonus`` on reaching the goal;
+    ``"sparse"`` and ``"dense"`` as the base env; ``compute_reward`` is vectorized (HER).
+
+    ## Starting State
+
+    The problem's start state.
+
+    ## Episode End
+
+    Terminated on reaching the goal region or on a colliding step (``collision="terminate"``,
+    the default); truncated after 200 steps (registered).
+
+    ## Arguments
+
+    ``gym.make("lsd/Spacecraft-v0", render_mode="rgb_array")``; ``n_asteroids``,
+    ``resolution``, ``dt``, ``max_accel``, ``joint_speed``, ``collision_penalty``,
+    ``goal_bonus`` and the base env's RL options (``rays`` are cast against the
+    asteroids and the workspace from the body's centre).
+    ``reset(options={"problem": spec_or_json_dict})`` sets a given problem.
+
+    ## Version History
+
+    * v0: initial version.
+
+    Example:
+        >>> import gymnasium as gym
+        >>> import lsd_envs
+        >>> env = gym.make("lsd/Spacecraft-v0")
+        >>> obs, info = env.reset(seed=0)
+        >>> obs["observation"].shape, obs["asteroids"].shape, env.unwrapped.conditioning_vector().shape
+        ((12,), (80,), (18,))
+        >>> obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
+        >>> reward == env.compute_reward(obs["achieved_goal"], obs["desired_goal"], info)
+        True
+    """
+
+    def __init__(self, render_mode: str | None = None, n_asteroids: int = N_ASTEROIDS,
+                 resolution: float = RESOLUTION, dt: float = 0.05, max_accel: float = 2.0, joint_speed: float = 2.0,
+                 collision_penalty: float = 1.0, goal_bonus: float = 1.0, **rl_options):
+        super().__init__(render_mode, dt=dt, collision_penalty=collision_penalty, goal_bonus=goal_bonus,
+                         **rl_options)
+        if isinstance(n_asteroids, bool) or not isinstance(n_asteroids, (int, np.integer)) or n_asteroids < 0:
+            raise InvalidInput("n_asteroids", "an integer >= 0", n_asteroids)
+        self.n_asteroids = int(n_asteroids)
+        self.resolution = positive(resolution, "resolution")
+        self.max_accel = positive(max_accel, "max_accel")
+        self.joint_speed = positive(joint_speed, "joint_speed")
+        self.state_dim = STATE_DIM
+        bounds = spacecraft_bounds()
+        self.action_space = spaces.Box(-1.0, 1.0, (9,), dtype=np.float32)
+        goal_low = np.array([-0.25, -0.25, -0.25, 0.0, 0.0])
+        goal_high = np.array([1.25, 1.25, 1.25, 0.5, 1.0])
+        self.observation_space = self._build_observation_space(bounds[0], bounds[1], goal_low, goal_high)
+
+    def _position_dims(self) -> int:
+        return 3
+
+    def _extra_observation_spaces(self):
+        f32 = np.float32
+        return {"debris": spaces.Box(0.0, 1.0, (3,), dtype=f32),
+                "asteroids": spaces.Box(0.0, 1.0, (4 * self.n_asteroids,), dtype=f32)}
+
+    def _extra_observation(self):
+        return {"debris": self.world.debris, "asteroids": self.world.asteroids.ravel()}
+
+    # --- worlds --------------------------------------------------------------------------------
+    def _draw_world(self, rng):
+        return random_spacecraft_world(rng, n_asteroids=self.n_asteroids, resolution=self.resolution)
+
+    def _world_from_options(self, problem):
+        if isinstance(problem, dict):
+            if problem.get("system") != SYSTEM:
+                raise InvalidInput("options['problem']", f"a SpacecraftSpec or its JSON dict (system '{SYSTEM}')",
+                                   problem.get("system"))
+            problem = SpacecraftSpec.from_dict(problem)
+        if not isinstance(problem, SpacecraftSpec):
+            raise InvalidInput("options['problem']", "a SpacecraftSpec or its JSON dict", type(problem).__name__)
+        if len(problem.asteroids) != self.n_asteroids:
+            raise InvalidInput("options['problem']", f"{self.n_asteroids} asteroids (the observation's)",
+                               len(problem.asteroids))
+        return problem
+
+    def _make_problem(self, world: SpacecraftSpec) -> PlanningProblem:
+        return world.to_problem()
+
+    def problem_dict(self) -> dict:
+        """The current problem as its JSON object (schema: :mod:`lsd_envs.worlds.spacecraft`)."""
+        return self.world.to_dict()
+
+    def conditioning_vector(self) -> np.ndarray:
+        """y = [start (12), debris (3), grip_tolerance, max_gap, max_speed] as float32 (18 values).
+
+        The paper's conditioning: the initial state, the goal region and the debris (not the asteroids).
+        """
+        c = self.problem.conditioning
+        return np.concatenate([c["start"], c["debris"], c["goal_region"]]).astype(np.float32)
+
+    # --- goal ----------------------------------------------------------------------------------
+    def _achieved_goal(self, state: np.ndarray) -> np.ndarray:
+        mid, gap = self.problem.goal.arms.end_effectors(np.asarray(state, dtype=np.float64)[None])
+        return np.concatenate([mid[0], gap, [np.abs(state[3:6]).max()]])
+
+    def _desired_goal(self) -> np.ndarray:
+        goal = self.problem.goal
+        return np.concatenate([goal.debris, [goal.max_gap, goal.max_speed]])
+
+    def _goal_reached(self, achieved: np.ndarray, desired: np.ndarray) -> np.ndarray:
+        near = np.linalg.norm(achieved[..., :3] - desired[..., :3], axis=-1) <= self.problem.goal.grip_tolerance
+        return near & (achieved[..., 3] <= desired[..., 3]) & (achieved[..., 4] <= desired[..., 4])
+
+    def _potential_scale(self) -> float:
+        l1, l2 = self.problem.goal.arms.link_lengths
+        return self.dt * (1.0 + self.joint_speed * (l1 + l2) * 2.0 + self.max_accel)
+
+    def _observation(self) -> dict[str, np.ndarray]:
+        obs = super()._observation()
+        obs["desired_goal"] = self._desired_goal().astype(np.float32)
+        return obs
+
+    # --- motion --------------------------------------------------------------------------------
+    def _move(self, state, action):
+        """Exact step: the body under constant acceleration, the joints at constant rates."""
+        act = np.asarray(action, dtype=np.float64)
+        acc, rates = act[:3] * self.max_accel, act[3:] * self.joint_speed
+        p, v, q = state[:3], state[3:6], state[6:]
+        dt = self.dt
+        return np.concatenate([p + v * dt + 0.5 * acc * dt * dt, v + acc * dt, q + rates * dt])
+
+    def _step_states(self, a, b) -> np.ndarray:
+        """States along the step ``a -> b``, no point of the robot moving farther than ``resolution`` between two."""
+        dt = self.dt
+        v0, v1 = a[3:6], b[3:6]
+        acc = (v1 - v0) / dt
+        levers = self.problem.goal.arms.levers
+        reach = max(float(np.linalg.norm(v0)), float(np.linalg.norm(v1))) * dt + float(np.abs(b[6:] - a[6:]) @ levers)
+        t = np.linspace(0.0, dt, max(1, int(np.ceil(reach / self.resolution))) + 1)[:, None]
+        return np.hstack([a[:3] + v0 * t + 0.5 * acc * t * t, v0 + acc * t, a[6:] + (t / dt) * (b[6:] - a[6:])])
+
+    def _segment_free(self, a, b) -> np.ndarray:
+        """Check the executed step (constant acceleration, constant joint rates) with the planner's margins."""
+        valid = self.problem.motion.is_valid
+        return np.array([bool(valid(self._step_states(x, y)).all()) for x, y in zip(a, b)])
+
+    def _step_cost(self, state, nxt, action) -> float:
+        acc = np.asarray(action[:3], dtype=np.float64) * self.max_accel
+        joints = float(np.abs(nxt[6:] - state[6:]).sum())
+        return float(self.dt * (1.0 + acc @ acc) + self.world.joint_weight * joints)
+
+    # --- rays ----------------------------------------------------------------------------------
+    def ray_distances(self, state: np.ndarray | None = None) -> np.ndarray:
+        """Distances (K,) from the body's centre along the fixed rays to the nearest asteroid or workspace face."""
+        if self.ray_directions is None:
+            raise InvalidInput("rays", "an env made with rays=True or rays=K", self.rays)
+        pos = (self.state if state is None else np.asarray(state, dtype=np.float64))[:3]
+        d = self.ray_directions                                         # (K, 3) unit
+        with np.errstate(divide="ignore"):
+            to_face = np.where(d > 0, (1.0 - pos) / d, np.where(d < 0, -pos / d, np.inf)).min(axis=1)
+        best = np.maximum(to_face, 0.0)
+        for cx, cy, cz, r in self.world.asteroids:
+            rel = np.array([cx, cy, cz]) - pos
+            along = d @ rel
+            miss2 = rel @ rel - along * along
+            hit = (miss2 <= r * r) & (along + np.sqrt(np.maximum(r * r - miss2, 0.0)) >= 0)
+            t = np.maximum(along - np.sqrt(np.maximum(r * r - miss2, 0.0)), 0.0)
+            best = np.where(hit, np.minimum(best, t), best)
+        return best
+

@@ -1,0 +1,374 @@
+"""Spacecraft debris recovery (the paper's 12-D system): its world, goal region, motions and JSON.
+
+The robot (:mod:`lsd_envs.arms`): a cube body of side ``body_size`` (0.1)
+with double-integrator dynamics ``p̈ = u`` (no rotation), positions in
+``[0, 1]³``, velocities in ``[−1, 1]³``, and two massless 3-DoF arms (links
+0.08, capsules of radius 0.01, angles in ``[−π/2, π/2]``), state
+``(p, v, α_L, β₁_L, β₂_L, α_R, β₁_R, β₂_R)``.
+
+**The world** (:func:`random_spacecraft_world`): the start body position is
+uniform in ``[0.15, 0.85]³``, its velocity uniform in ``[−speed, speed]³``
+(0.25); the debris point uniform in ``[0.25, 0.75]³`` at least
+``min_start_goal_distance`` (0.4) from the start body's centre;
+``n_asteroids`` (20) spheres with radii U[0.03, 0.08] and centres uniform in
+the workspace, each redrawn while it comes within 0.1 of the start body (the
+cube) or of the debris; then the start arm angles, uniform, redrawn until the
+start state is valid with ``clearance`` (0.02) to spare. A world whose goal
+region holds no valid state the motion checks accept is redrawn.
+
+**Goal region** (:class:`GripGoal`, the debris between the end effectors): the
+midpoint of the end effectors within ``grip_tolerance`` (0.02) of the debris,
+the end effectors at most ``max_gap`` (0.06) apart, every body velocity at most
+``max_speed`` (0.1) in magnitude. Its draws are uniform over the region: arm
+angles uniform on ``{gap <= max_gap}`` (rejection), the body placed so that the
+midpoint is uniform in the ``grip_tolerance`` ball around the debris (the same
+volume for every angle), velocities uniform. Its ``center`` (the one goal state
+planners always add) is, among 64 seeded draws that the motion checks accept,
+the cheapest to reach from the start.
+
+**Cost and connections**: ``J = T + ∫uᵀu dt + w·Σ_j|Δθ_j|`` (``joint_weight``
+w = 0.5) with the body's exact 2PBVP and the arms' angles moving linearly over
+the same duration (:class:`~planners.core.double_integrator_joints.DoubleIntegratorWithJoints`).
+
+**Motions** (:class:`SpacecraftMotionValidator`): states along each trajectory
+such that no point of the robot moves farther than ``resolution`` δ (0.01)
+between two of them (the body's exact speed bound times the step, plus each
+joint's lever — l₁ + l₂ for α and β₁, l₂ for β₂ — times its change), checked
+with every part thickened by δ/2 (:class:`~lsd_envs.arms.ArmsValidity`), so no
+contact between checked states is missed; the body's velocity is checked exactly
+at its peak.
+
+**JSON** (other keys kept on a round-trip)::
+
+    {"system": "spacecraft", "dim": 12, "bounds": [[12 lows], [12 highs]], "body_size": 0.1,
+     "arm": {"link_lengths": [0.08, 0.08], "link_radius": 0.01}, "asteroids": [[cx, cy, cz, r], …],
+     "debris": [3], "start": [12], "grip_tolerance": 0.02, "max_gap": 0.06, "max_speed": 0.1,
+     "joint_weight": 0.5, "resolution": δ}
+
+Example:
+    >>> import numpy as np
+    >>> from lsd_envs.worlds.spacecraft import SpacecraftSpec, random_spacecraft_world
+    >>> spec = random_spacecraft_world(np.random.default_rng(0))
+    >>> spec.asteroids.shape, spec.dim
+    ((20, 4), 12)
+    >>> problem = spec.to_problem()
+    >>> problem.is_valid(np.stack([spec.start, problem.goal.center])).tolist(), problem.goal.contains_state(problem.goal.center)
+    ([True, True], True)
+    >>> SpacecraftSpec.from_dict(spec.to_dict()).to_dict() == spec.to_dict()
+    True
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from lsd_envs.arms import JOINT_LIMIT, STATE_DIM, ArmGeometry, ArmsValidity
+from lsd_envs.worlds.double_integrator import json_array, json_number
+from planners.core import budget
+from planners.core.double_integrator_joints import DoubleIntegratorWithJoints
+from planners.core.geometry import point_box_distances
+from planners.core.goal import GoalRegion
+from planners.core.motion import MAX_CHECK_STATES, DiscreteMotionValidator, velocity_in_bounds
+from planners.core.problem import PlanningProblem
+from planners.core.space import BoxStateSpace
+from planners.core.validation import RngLike, as_generator, positive
+from planners.errors import InvalidInput, ProblemFileError
+
+SYSTEM = "spacecraft"
+BODY_SIZE = 0.1
+LINK_LENGTHS = (0.08, 0.08)
+LINK_RADIUS = 0.01
+GRIP_TOLERANCE = 0.02
+MAX_GAP = 0.06
+MAX_SPEED = 0.1
+JOINT_WEIGHT = 0.5
+RESOLUTION = 0.01
+N_ASTEROIDS = 20
+ASTEROID_RADII = (0.03, 0.08)
+ASTEROID_CLEARANCE = 0.1
+KEYS = ("system", "dim", "bounds", "body_size", "arm", "asteroids", "debris", "start", "grip_tolerance", "max_gap",
+        "max_speed", "joint_weight", "resolution")
+NAMES = ["x", "y", "z", "vx", "vy", "vz", "alpha_L", "beta1_L", "beta2_L", "alpha_R", "beta1_R", "beta2_R"]
+
+
+def spacecraft_bounds() -> np.ndarray:
+    """The state bounds (2, 12): positions [0, 1], velocities [−1, 1], angles [−π/2, π/2]."""
+    return np.array([[0.0] * 3 + [-1.0] * 3 + [-JOINT_LIMIT] * 6, [1.0] * 3 + [1.0] * 3 + [JOINT_LIMIT] * 6])
+
+
+class GripGoal(GoalRegion):
+    """The debris between the end effectors (module docstring), a goal region of spacecraft states.
+
+    Args:
+        arms: the robot's geometry.
+        debris: the debris point (3,).
+        grip_tolerance, max_gap, max_speed: the region's tolerances (> 0).
+        joint_low, joint_high: the arm angles' bounds (6,) the draws stay within.
+        center: the representative goal state (12,) (planners always add it); default: a draw.
+    """
+
+    def __init__(self, arms: ArmGeometry, debris, grip_tolerance: float = GRIP_TOLERANCE, max_gap: float = MAX_GAP,
+                 max_speed: float = MAX_SPEED, joint_low=None, joint_high=None, center=None):
+        self.arms = arms
+        self.debris = np.asarray(debris, dtype=np.float64).reshape(3)
+        self.grip_tolerance = positive(grip_tolerance, "grip_tolerance")
+        self.max_gap = positive(max_gap, "max_gap")
+        self.max_speed = positive(max_speed, "max_speed")
+        self.joint_low = np.full(6, -JOINT_LIMIT) if joint_low is None else np.asarray(joint_low, dtype=np.float64)
+        self.joint_high = np.full(6, JOINT_LIMIT) if joint_high is None else np.asarray(joint_high, dtype=np.float64)
+        self.center = self.sample(1, rng=0)[0] if center is None else np.asarray(center, dtype=np.float64).reshape(12)
+
+    def contains(self, states) -> np.ndarray:
+        x = np.asarray(states, dtype=np.float64)
+        mid, gap = self.arms.end_effectors(x)
+        near = np.linalg.norm(mid - self.debris, axis=1) <= self.grip_tolerance
+        return near & (gap <= self.max_gap) & np.all(np.abs(x[:, 3:6]) <= self.max_speed, axis=1)
+
+    def grip_angles(self, n: int, rng: RngLike = None) -> np.ndarray:
+        """``n`` arm-angle vectors (n, 6) uniform on ``{end effectors at most max_gap apart}``."""
+        gen = as_generator(rng)
+        out, have = [], 0
+        for _ in range(10_000):
+            theta = self.joint_low + gen.random((8192, 6)) * (self.joint_high - self.joint_low)
+            probe = np.zeros((theta.shape[0], STATE_DIM))
+            probe[:, 6:] = theta
+            keep = theta[self.arms.end_effectors(probe)[1] <= self.max_gap]
+            out.append(keep)
+            have += len(keep)
+            if have >= n:
+                return np.concatenate(out)[:n]
+        raise InvalidInput("max_gap", "a gap the arms can close", self.max_gap)
+
+    def sample(self, n: int, rng: RngLike = None) -> np.ndarray:
+        gen = as_generator(rng)
+        n = int(n)
+        x = np.zeros((n, STATE_DIM))
+        x[:, 6:] = self.grip_angles(n, gen)
+        mid, _ = self.arms.end_effectors(x)                      # relative to a body at the origin
+        direction = gen.normal(size=(n, 3))
+        direction /= np.maximum(np.linalg.norm(direction, axis=1, keepdims=True), 1e-300)
+        offset = direction * (self.grip_tolerance * gen.random(n) ** (1 / 3))[:, None]
+        x[:, :3] = self.debris - mid + offset
+        x[:, 3:6] = gen.uniform(-self.max_speed, self.max_speed, (n, 3))
+        return x
+
+    def to_dict(self) -> dict:
+        return {"type": "grip", "debris": self.debris.tolist(), "grip_tolerance": self.grip_tolerance,
+                "max_gap": self.max_gap, "max_speed": self.max_speed, "center": self.center.tolist()}
+
+    def __repr__(self) -> str:
+        return f"GripGoal(debris={self.debris.tolist()}, grip_tolerance={self.grip_tolerance}, max_gap={self.max_gap})"
+
+
+class SpacecraftMotionValidator(DiscreteMotionValidator):
+    """Conservative checks of spacecraft connections (module docstring).
+
+    Args:
+        arms: the geometry; asteroids: (A, 4) spheres; connection: the model;
+        space: the state space (its velocity bounds); resolution: δ.
+    """
+
+    def __init__(self, arms: ArmGeometry, asteroids, connection: DoubleIntegratorWithJoints, space: BoxStateSpace,
+                 resolution: float = RESOLUTION):
+        resolution = positive(resolution, "resolution")
+        super().__init__(ArmsValidity(arms, asteroids, margin=0.5 * resolution), connection, resolution)
+        self.vmin, self.vmax = space.low[3:6], space.high[3:6]
+
+    def check_motions(self, a, b) -> np.ndarray:
+        a = np.asarray(a, dtype=np.float64)
+        b = np.asarray(b, dtype=np.float64)
+        m = a.shape[0]
+        self.edges_checked += m
+        ok = np.ones(m, dtype=bool)
+        for first, last, pts, edge in self.connection.discretize_chunks(a, b, self.resolution, MAX_CHECK_STATES):
+            if last < m:
+                budget.poll()
+            starts = np.searchsorted(edge, np.arange(last - first + 1))
+            ok[first:last] = self.is_valid.edges_valid(pts, starts)
+        if ok.any():
+            sel = np.flatnonzero(ok)
+            ok[sel] = velocity_in_bounds(self.connection.body, np.asarray(a, dtype=np.float64)[sel],
+                                         np.asarray(b, dtype=np.float64)[sel], self.vmin, self.vmax)
+        return ok
+
+
+@dataclass
+class SpacecraftSpec:
+    """A spacecraft problem as plain arrays (what the JSON file holds); field names are the JSON keys."""
+
+    asteroids: np.ndarray
+    debris: np.ndarray
+    start: np.ndarray
+    body_size: float = BODY_SIZE
+    link_lengths: np.ndarray = field(default_factory=lambda: np.array(LINK_LENGTHS))
+    link_radius: float = LINK_RADIUS
+    grip_tolerance: float = GRIP_TOLERANCE
+    max_gap: float = MAX_GAP
+    max_speed: float = MAX_SPEED
+    joint_weight: float = JOINT_WEIGHT
+    resolution: float = RESOLUTION
+    extra: dict = field(default_factory=dict)
+
+    dim = STATE_DIM
+
+    def arms(self) -> ArmGeometry:
+        return ArmGeometry(self.body_size, self.link_lengths, self.link_radius)
+
+    def connection(self) -> DoubleIntegratorWithJoints:
+        return DoubleIntegratorWithJoints(3, 6, self.joint_weight, levers=self.arms().levers)
+
+    def goal_center(self, motion_validity, connection) -> np.ndarray | None:
+        """The goal region's representative state (module docstring), or None when no draw is accepted."""
+        goal = GripGoal(self.arms(), self.debris, self.grip_tolerance, self.max_gap, self.max_speed,
+                        center=np.zeros(STATE_DIM))
+        bounds = spacecraft_bounds()
+        for attempt in range(8):
+            cand = goal.sample(64, rng=np.random.default_rng([0x5ACE, attempt]))
+            cand = cand[np.all((cand >= bounds[0]) & (cand <= bounds[1]), axis=1)]
+            cand = cand[motion_validity(cand)] if len(cand) else cand
+            if len(cand):
+                costs = connection.cost_from(self.start, cand)
+                return cand[int(np.argmin(costs))]
+        return None
+
+    def to_problem(self, name: str = "Spacecraft") -> PlanningProblem:
+        """The :class:`PlanningProblem`: exact validity, conservative motions, the 2PBVP with arms, the grip goal.
+
+        Raises:
+            InvalidInput: the goal region holds no state the motion checks accept (64 × 8 seeded draws).
+        """
+        bounds = spacecraft_bounds()
+        space = BoxStateSpace(bounds[0], bounds[1], names=NAMES)
+        arms, connection = self.arms(), self.connection()
+        motion = SpacecraftMotionValidator(arms, self.asteroids, connection, space, self.resolution)
+        center = self.goal_center(motion.is_valid, connection)
+        if center is None:
+            raise InvalidInput("debris", "a debris point the arms can reach clear of the asteroids", self.debris)
+        goal = GripGoal(arms, self.debris, self.grip_tolerance, self.max_gap, self.max_speed, center=center)
+        cond = {"start": self.start.copy(), "debris": self.debris.copy(),
+                "goal_region": np.array([self.grip_tolerance, self.max_gap, self.max_speed]),
+                "asteroids": self.asteroids.copy()}
+        problem = PlanningProblem(space, ArmsValidity(arms, self.asteroids), motion, connection, self.start, goal,
+                                  conditioning=cond, name=name)
+        problem.scene = {"kind": SYSTEM, "arms": arms, "asteroids": self.asteroids, "debris": self.debris,
+                         "workspace": np.array([[0.0] * 3, [1.0] * 3])}
+        return problem
+
+    def to_dict(self) -> dict:
+        bounds = spacecraft_bounds()
+        out: dict[str, Any] = {
+            "system": SYSTEM, "dim": STATE_DIM, "bounds": bounds.tolist(), "body_size": float(self.body_size),
+            "arm": {"link_lengths": np.asarray(self.link_lengths, dtype=float).tolist(),
+                    "link_radius": float(self.link_radius)},
+            "asteroids": np.asarray(self.asteroids, dtype=float).tolist(),
+            "debris": np.asarray(self.debris, dtype=float).tolist(),
+            "start": np.asarray(self.start, dtype=float).tolist(),
+            "grip_tolerance": float(self.grip_tolerance), "max_gap": float(self.max_gap),
+            "max_speed": float(self.max_speed), "joint_weight": float(self.joint_weight),
+            "resolution": float(self.resolution),
+        }
+        out.update(self.extra)
+        return out
+
+    @classmethod
+    def from_dict(cls, data: Any, path: str | None = None) -> SpacecraftSpec:
+        """Parse and validate a spacecraft problem's JSON object.
+
+        Raises:
+            ProblemFileError: a missing field, or a field of the wrong form (the message names the
+                field, what was expected and the value); ``dim`` and ``bounds`` must be the system's.
+        """
+        if not isinstance(data, dict):
+            raise ProblemFileError("problem", "a JSON object", type(data).__name__, path)
+        if data.get("system") != SYSTEM:
+            raise ProblemFileError("system", f"'{SYSTEM}'", data.get("system"), path)
+        for key in ("asteroids", "debris", "start"):
+            if key not in data:
+                raise ProblemFileError(key, "this field to be present", f"keys {sorted(data)}", path)
+        if "dim" in data and (isinstance(data["dim"], bool) or data["dim"] != STATE_DIM):
+            raise ProblemFileError("dim", f"{STATE_DIM}", data["dim"], path)
+        if "bounds" in data:
+            bounds = json_array(data["bounds"], (2, STATE_DIM), "bounds", path)
+            if not np.allclose(bounds, spacecraft_bounds(), rtol=0, atol=1e-12):
+                raise ProblemFileError("bounds", f"the system's bounds {spacecraft_bounds().round(6).tolist()}",
+                                       data["bounds"], path)
+        arm = data.get("arm", {"link_lengths": list(LINK_LENGTHS), "link_radius": LINK_RADIUS})
+        if not isinstance(arm, dict):
+            raise ProblemFileError("arm", 'an object {"link_lengths": [l1, l2], "link_radius": r}', arm, path)
+        lengths = json_array(arm.get("link_lengths", list(LINK_LENGTHS)), (2,), "arm.link_lengths", path)
+        if np.any(lengths <= 0):
+            raise ProblemFileError("arm.link_lengths", "two lengths > 0", arm.get("link_lengths"), path)
+        raw = data["asteroids"]
+        if not isinstance(raw, list):
+            raise ProblemFileError("asteroids", "a list of [cx, cy, cz, r]", raw, path)
+        asteroids = json_array(raw, (len(raw), 4), "asteroids", path) if raw else np.zeros((0, 4))
+        if np.any(asteroids[:, 3] <= 0):
+            raise ProblemFileError("asteroids", "radii > 0", raw, path)
+        spec = cls(asteroids=asteroids, debris=json_array(data["debris"], (3,), "debris", path),
+                   start=json_array(data["start"], (STATE_DIM,), "start", path),
+                   body_size=json_number(data, "body_size", path, BODY_SIZE), link_lengths=lengths,
+                   link_radius=json_number(arm, "link_radius", path, LINK_RADIUS),
+                   grip_tolerance=json_number(data, "grip_tolerance", path, GRIP_TOLERANCE),
+                   max_gap=json_number(data, "max_gap", path, MAX_GAP),
+                   max_speed=json_number(data, "max_speed", path, MAX_SPEED),
+                   joint_weight=json_number(data, "joint_weight", path, JOINT_WEIGHT),
+                   resolution=json_number(data, "resolution", path, RESOLUTION),
+                   extra={k: v for k, v in data.items() if k not in KEYS})
+        return spec
+
+
+def _cube_distance(points, center, half) -> np.ndarray:
+    """Distance from each point (n, 3) to the cube of half-side ``half`` around ``center``."""
+    return point_box_distances(np.asarray(points) - center, np.full((1, 3), -half), np.full((1, 3), half))[:, 0]
+
+
+def random_spacecraft_world(rng: RngLike = None, n_asteroids: int = N_ASTEROIDS, speed: float = 0.25,
+                            clearance: float = 0.02, min_start_goal_distance: float = 0.4,
+                            resolution: float = RESOLUTION, max_tries: int = 200) -> SpacecraftSpec:
+    """Draw a spacecraft problem; see the module docstring for the distribution.
+
+    Raises:
+        InvalidInput: a bad parameter, or no acceptable world in ``max_tries`` draws.
+    """
+    if isinstance(n_asteroids, bool) or not isinstance(n_asteroids, (int, np.integer)) or n_asteroids < 0:
+        raise InvalidInput("n_asteroids", "an integer >= 0", n_asteroids)
+    if not 0.0 <= speed <= 1.0:
+        raise InvalidInput("speed", "a number in [0, 1] (the velocity bound)", speed)
+    gen = as_generator(rng)
+    half = 0.5 * BODY_SIZE
+    for _ in range(max_tries):
+        body = gen.uniform(0.15, 0.85, 3)
+        debris = gen.uniform(0.25, 0.75, 3)
+        if np.linalg.norm(debris - body) < min_start_goal_distance:
+            continue
+        asteroids = np.zeros((int(n_asteroids), 4))
+        for i in range(int(n_asteroids)):
+            for _ in range(10_000):
+                c, r = gen.random(3), gen.uniform(*ASTEROID_RADII)
+                if (_cube_distance(c[None], body, half)[0] - r >= ASTEROID_CLEARANCE
+                        and np.linalg.norm(c - debris) - r >= ASTEROID_CLEARANCE):
+                    asteroids[i] = (*c, r)
+                    break
+            else:
+                raise InvalidInput("n_asteroids", "asteroids that fit around the start and the debris", n_asteroids)
+        safe = ArmsValidity(ArmGeometry(), asteroids, margin=clearance)
+        start = None
+        for _ in range(50):
+            cand = np.zeros((64, STATE_DIM))
+            cand[:, :3] = body
+            cand[:, 3:6] = gen.uniform(-speed, speed, (64, 3))
+            cand[:, 6:] = gen.uniform(-JOINT_LIMIT, JOINT_LIMIT, (64, 6))
+            good = cand[safe(cand)]
+            if len(good):
+                start = good[0]
+                break
+        if start is None:
+            continue
+        spec = SpacecraftSpec(asteroids=asteroids, debris=debris, start=start, resolution=float(resolution))
+        motion = ArmsValidity(spec.arms(), asteroids, margin=0.5 * spec.resolution)
+        if spec.goal_center(motion, spec.connection()) is not None:
+            return spec
+    raise InvalidInput("random_spacecraft_world", "an acceptable world", f"none in {max_tries} draws")
