@@ -5,11 +5,13 @@ steering target; the nearest tree node steps towards it by at most ``range``
 (cost units), the new node picks the cheapest collision-free parent among its
 near set, then rewires the near nodes through itself when that is cheaper.
 The near-set radius is :meth:`RRTStar.radius_formula` (``n`` = tree size) capped
-by ``range``, as in OMPL's RRT*.
+by ``range``, as in OMPL's RRT*. The loop runs compiled (:mod:`planners._rrt_kernel`):
+neighbours from an incremental k-d tree, candidate parents checked lazily in
+order of cost, and for box worlds the exact segment test inline.
 
-Geometric only: the connection model must be straight (``connection.straight``)
-and symmetric, because steering interpolates on the segment and a rewired edge
-reuses the collision check of the reverse edge.
+Geometric only: the connection model must be the Euclidean straight line, because
+steering interpolates on the segment, a rewired edge reuses the collision check
+of the reverse edge, and the k-d tree measures Euclidean distance.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ import math
 
 import numpy as np
 
+from planners import _rrt_kernel as K
 from planners.base import (
     Planner,
     check_budget,
@@ -27,94 +30,121 @@ from planners.base import (
     planner_rng,
     require_geometric,
 )
+from planners.core.connection import StraightLine
+from planners.core.motion import SegmentBoxValidator
 from planners.core.problem import PlanningProblem
-from planners.core.validation import RngLike, positive, positive_int
+from planners.core.validation import RngLike, c_array, positive, positive_int
 from planners.errors import InvalidInput
 from planners.result import PlanResult, Status
 from planners.samplers.base import Sampler
 
+#: Goal-bias coins drawn per call of the planner's generator (the stream equals one draw per iteration).
+COIN_BLOCK = 256
+
 
 class _Tree:
-    """Growing arrays of a tree: states (N, d), cost-to-come, parent, incoming edge cost, children."""
+    """The tree's flat arrays (see :mod:`planners._rrt_kernel`) and the kernels' scratch, grown by doubling."""
 
     def __init__(self, root: np.ndarray, capacity: int = 1024):
-        d = root.size
         self.n = 1
-        self.states = np.empty((capacity, d))
-        self.cost = np.empty(capacity)
-        self.parent = np.empty(capacity, dtype=np.int64)
-        self.edge = np.empty(capacity)
-        self.children: list[list[int]] = [[]]
-        self.states[0], self.cost[0], self.parent[0], self.edge[0] = root, 0.0, -1, 0.0
+        self._alloc(max(int(capacity), 2), root.size)
+        self.states[0], self.cost[0], self.edge[0] = root, 0.0, 0.0
+        self.link[0] = -1
+        K.kd_insert(self.states, self.link, 0)
 
-    def add(self, state: np.ndarray, parent: int, edge_cost: float) -> int:
-        if self.n == self.states.shape[0]:
-            grow = self.states.shape[0]
-            self.states = np.concatenate([self.states, np.empty_like(self.states[:grow])])
-            self.cost = np.concatenate([self.cost, np.empty(grow)])
-            self.parent = np.concatenate([self.parent, np.empty(grow, dtype=np.int64)])
-            self.edge = np.concatenate([self.edge, np.empty(grow)])
-        i = self.n
-        self.states[i] = state
-        self.parent[i] = parent
-        self.edge[i] = edge_cost
-        self.cost[i] = self.cost[parent] + edge_cost
-        self.children.append([])
-        self.children[parent].append(i)
-        self.n += 1
-        return i
+    def _alloc(self, cap: int, d: int) -> None:
+        self.states, self.cost, self.edge = np.zeros((cap, d)), np.zeros(cap), np.zeros(cap)
+        self.link = np.full((cap, K.LINKS), -1, dtype=np.int64)
+        self.stack, self.bound = np.zeros(cap + 1, dtype=np.int64), np.zeros(cap + 1)
+        self.near_idx, self.near_d = np.zeros(cap + 1, dtype=np.int64), np.zeros(cap + 1)
+        self.edge_ok, self.sub = np.zeros(cap + 1, dtype=np.int8), np.zeros(cap + 1, dtype=np.int64)
 
-    def reparent(self, node: int, parent: int, edge_cost: float) -> None:
-        """Move ``node`` under ``parent``; recompute the costs of its subtree from the edge costs."""
-        self.children[int(self.parent[node])].remove(node)
-        self.children[parent].append(node)
-        self.parent[node] = parent
-        self.edge[node] = edge_cost
-        self.cost[node] = self.cost[parent] + edge_cost
-        stack = list(self.children[node])
-        cost, edge, par, children = self.cost, self.edge, self.parent, self.children
-        while stack:
-            c = stack.pop()
-            cost[c] = cost[par[c]] + edge[c]
-            stack.extend(children[c])
+    def reserve(self, extra: int) -> None:
+        """Make room for ``extra`` more nodes."""
+        cap = self.states.shape[0]
+        if self.n + extra <= cap:
+            return
+        n, old = self.n, (self.states, self.cost, self.edge, self.link)
+        while cap < n + extra:
+            cap *= 2
+        self._alloc(cap, self.states.shape[1])
+        for new, prev in zip((self.states, self.cost, self.edge, self.link), old):
+            new[:n] = prev[:n]
+
+    @property
+    def parent(self) -> np.ndarray:
+        return self.link[: self.n, K.PARENT]
+
+
+class _Coins:
+    """The goal-bias coin of every iteration, drawn in blocks from the planner's generator."""
+
+    def __init__(self, rng: np.random.Generator, goal_bias: float):
+        self.rng, self.p = rng, goal_bias
+        self.goal, self.pos = np.zeros(0, dtype=bool), 0
+
+    def runs(self, k: int) -> np.ndarray:
+        """Goal iterations before each of the next ``k`` sample iterations (k = 0: before the next one), (max(k, 1),)."""
+        want, counts, carry = max(k, 1), [], 0
+        while len(counts) < want:
+            if self.pos == self.goal.size:
+                self.goal, self.pos = self.rng.random(COIN_BLOCK) < self.p, 0
+            rest = self.goal[self.pos:]
+            stops = np.flatnonzero(~rest)[: want - len(counts)]
+            if stops.size == 0:
+                carry += rest.size
+                self.pos = self.goal.size
+                continue
+            gaps = np.diff(stops, prepend=-1) - 1
+            gaps[0] += carry
+            carry = 0
+            counts.extend(gaps.tolist())
+            self.pos += int(stops[-1]) + 1
+        return np.asarray(counts, dtype=np.int64)
 
 
 class RRTStar(Planner):
-    """RRT* (Karaman & Frazzoli 2011), batched over the tree arrays with numpy.
+    """RRT* (Karaman & Frazzoli 2011), compiled: a k-d tree for neighbours, lazy edge checks.
 
     Samples are drawn from ``sampler`` in batches of ``sample_batch`` and each one
     is used once as a steering target; with probability ``goal_bias`` an
     iteration steers to one of the goal states instead (the goal center plus
     ``goal_samples - 1`` draws from the goal region), which does not consume a
-    sample. Every candidate parent edge of a new node is checked in one
-    ``problem.check_motions`` call; rewiring reuses those results (the model is
-    symmetric), and a rewire recomputes the costs of the whole moved subtree, so
-    tree costs always equal the sum of the connection costs to the root.
-    Nearest neighbours are found by brute force over the tree with
-    ``connection.costs`` (fine for a few thousand nodes; O(n) per sample).
-    ``result.collision_checks`` counts the edges given to ``problem.check_motions``;
-    ``info["state_checks"]`` counts the new nodes tested with ``problem.is_valid``.
-    ``info`` also holds the tree (``nodes``, ``parent`` with -1 at the root,
-    ``node_cost``), the last near-set ``radius`` and the step ``range``.
+    sample. Nearest nodes and near sets come from an incremental k-d tree
+    (O(log n) per query in expectation). A new node's candidate parents are tried
+    in order of the cost-to-come through them and only the edges up to the first
+    free one are checked (OMPL's delayed collision checking); a near node is
+    rewired through the new node when that is cheaper, its edge checked only
+    then, and a rewire recomputes the costs of the whole moved subtree, so tree
+    costs always equal the sum of the connection costs to the root. The tree is
+    the one checking every near edge would give.
+
+    For the exact segment validator among boxes (:func:`~planners.core.box_world_problem`)
+    a whole batch runs in the kernel (:mod:`planners._rrt_kernel`), states and edges
+    checked there; any other validator is called from Python, once per new state
+    (``problem.is_valid``) and once per near set (``problem.check_motions``, all its
+    edges in one call). The time limit is read between batches; the trace gets a
+    row at the end of each batch that lowered the best cost.
+    ``result.collision_checks`` counts the edges checked; ``info["state_checks"]``
+    the new states tested. ``info`` also holds the tree (``nodes``, ``parent`` with
+    -1 at the root, ``node_cost``), the last near-set ``radius`` and the step ``range``.
 
     Geometric only: raises :class:`~planners.errors.InvalidInput` unless
-    ``problem.connection`` is straight and symmetric.
+    ``problem.connection`` is the Euclidean :class:`~planners.core.StraightLine`
+    (straight, symmetric, with the Euclidean cost the k-d tree measures).
 
     Args:
         problem: the planning problem.
         sampler: the one sampler (default: uniform over X_free). Its states need not
-            be valid: they are only steering targets; new nodes are checked with
-            ``problem.is_valid``.
+            be valid: they are only steering targets; new nodes are checked for validity.
         seed: reseeds the sampler (and the goal-bias coin) at every ``solve``.
         goal_samples: goal states used as goal-bias targets (the center is one).
-        range: maximum step (cost units) from the nearest node towards a sample;
-            the step is taken along the segment, assuming a cost proportional to
-            length along it (true of any norm). Default: 0.2 x the cost of the
-            bounds' diagonal (OMPL's ``range`` default, 0.2 x the space's maximum
-            extent).
-        goal_bias: probability in [0, 1) of steering to a goal state.
+        range: maximum step (cost units) from the nearest node towards a sample.
+            Default: 0.2 x the length of the bounds' diagonal (OMPL's ``range``
+            default, 0.2 x the space's maximum extent).
+        goal_bias: probability in [0, 1) of steering to a goal state (OMPL's default 0.05).
         eta: the radius's safety factor η in :meth:`radius_formula`.
-        sample_batch: samples drawn per ``sampler.sample`` call.
+        sample_batch: samples drawn per ``sampler.sample`` call (and run per kernel call).
         max_memory: memory limit of a solve (see :class:`~planners.base.Planner`).
 
     Example:
@@ -127,6 +157,9 @@ class RRTStar(Planner):
         ('solved', True, 500)
         >>> bool(result.cost == problem.path_cost(result.path))
         True
+        >>> fast = RRTStar(problem, seed=0).solve(time_limit=0.05)   # tens of thousands of samples
+        >>> fast.success and fast.n_samples > 2000 and fast.cost < result.cost
+        True
     """
 
     name = "rrt"
@@ -137,6 +170,10 @@ class RRTStar(Planner):
                  sample_batch: int = 64, max_memory=None):
         super().__init__(problem, sampler, seed=seed, goal_samples=goal_samples, max_memory=max_memory)
         require_geometric(problem, "RRT*")
+        conn = problem.connection
+        if not (isinstance(conn, StraightLine) and type(conn).costs is StraightLine.costs):
+            raise InvalidInput("problem.connection", "the Euclidean StraightLine (RRT*'s k-d tree measures "
+                               "Euclidean distance)", type(conn).__name__)
         self.range = None if range is None else positive(range, "range")
         goal_bias = positive(goal_bias, "goal_bias", allow_zero=True)
         if goal_bias >= 1:
@@ -155,8 +192,13 @@ class RRTStar(Planner):
             0.158351
         """
         n = max(int(n), 2)
+        return RRTStar._radius_coef(dim, ratio, eta) * (math.log(n) / n) ** (1 / dim)
+
+    @staticmethod
+    def _radius_coef(dim: int, ratio: float, eta: float) -> float:
+        """(1+η)·γ of :meth:`radius_formula`, the factor the kernel multiplies (log n / n)^(1/D) by."""
         gamma = (2 * (1 + 1 / dim)) ** (1 / dim) * ratio ** (1 / dim)
-        return (1 + eta) * gamma * (math.log(n) / n) ** (1 / dim)
+        return (1 + eta) * gamma
 
     def step_size(self) -> float:
         """The steering step in cost units (``range``, or its default)."""
@@ -164,6 +206,29 @@ class RRTStar(Planner):
             return self.range
         space = self.problem.space
         return 0.2 * self.problem.connection.cost(space.low, space.high)
+
+    def memory_estimate(self, n_samples: int) -> float:
+        """Peak bytes of the tree (at most one node per iteration; arrays double as they grow)."""
+        nodes = n_samples / (1.0 - self.goal_bias) * 1.1 + self.sample_batch + 64
+        return nodes * (8.0 * self.problem.dim + 8 * (K.LINKS + 6) + 1) * 2.0
+
+    def warm_up(self) -> None:
+        super().warm_up()
+        K.warm_up()
+
+    def _inline_boxes(self):
+        """(low, high, box_lo, box_hi) when the kernel can check states and edges itself, else None."""
+        problem, motion = self.problem, self.problem.motion
+        if type(motion) is not SegmentBoxValidator or problem.validity != motion.boxes.is_valid:
+            return None
+        boxes, d = motion.boxes, problem.dim
+        if boxes.count and not np.array_equal(boxes.dims, np.arange(d)):
+            return None
+        if not (np.array_equal(motion.low, problem.space.low) and np.array_equal(motion.high, problem.space.high)):
+            return None
+        lo = boxes.lo if boxes.count else np.zeros((0, d))
+        hi = boxes.hi if boxes.count else np.zeros((0, d))
+        return c_array(problem.space.low), c_array(problem.space.high), c_array(lo), c_array(hi)
 
     def solve(self, n_samples: int | None = None, time_limit: float | None = None) -> PlanResult:
         """Grow the tree until ``n_samples`` samples are used or ``time_limit`` seconds pass.
@@ -179,90 +244,98 @@ class RRTStar(Planner):
         budget_n, budget = check_budget(n_samples, time_limit)
         self.check_memory(budget_n)
         self._reset_sampler()
-        rng = planner_rng(self.seed)
-        problem, conn = self.problem, self.problem.connection
+        coins = _Coins(planner_rng(self.seed), self.goal_bias)
+        problem = self.problem
         step = self.step_size()
-        goal_states = self._goal_states()
-        tree = _Tree(problem.start)
+        goal_states = c_array(self._goal_states())
+        tree = _Tree(problem.start, 1024 if budget_n is None else min(1024, budget_n + 2))
+        edges_before, states_before = problem.motion.edges_checked, problem.state_checks
         goal_nodes: list[int] = [0] if problem.goal.contains_state(problem.start) else []
         best = 0.0 if goal_nodes else math.inf
         trace = [(0, budget.elapsed(), best)] if goal_nodes else []
-        drawn = used = edge_checks = state_checks = 0
-        buffer = np.zeros((0, problem.dim))
-        pos = 0
+        drawn = used = 0
+        inline = self._inline_boxes()
+        counters, last_radius = np.zeros(2, dtype=np.int64), np.array([step])
+        coef = self._coef()
         timed_out = False
-        radius = step
         while best > 0:  # a zero-cost solution (start in the goal) cannot improve
             if budget.exhausted():
                 timed_out = True
                 break
-            if rng.random() < self.goal_bias:
-                target = goal_states[rng.integers(len(goal_states))]
+            k = self.sample_batch if budget_n is None else min(self.sample_batch, budget_n - drawn)
+            runs = coins.runs(k)  # goal iterations before each sample (k = 0: before the loop ends)
+            samples = draw_samples(self.sampler, k, problem.dim) if k > 0 else np.zeros((0, problem.dim))
+            drawn += k
+            targets = np.empty((int(runs.sum()) + k, problem.dim))
+            at_sample = np.cumsum(runs + 1)[:k] - 1
+            is_goal = np.ones(targets.shape[0], dtype=bool)
+            is_goal[at_sample] = False
+            targets[at_sample] = samples
+            targets[is_goal] = goal_states[coins.rng.integers(len(goal_states), size=int(is_goal.sum()))]
+            coefs = np.full(targets.shape[0], coef)  # the goal steps before the first draw use the old estimate
+            if k > 0:
+                coef = coefs[runs[0]:] = self._coef()
+            n_before = tree.n
+            tree.reserve(targets.shape[0])
+            if inline is not None:
+                tree.n = K.grow(tree.states, tree.cost, tree.edge, tree.link, tree.n, targets, coefs,
+                                1.0 / problem.dim, step, *inline, tree.stack, tree.bound, tree.near_idx, tree.near_d,
+                                tree.edge_ok, tree.sub, counters, last_radius)
             else:
-                if pos == len(buffer):
-                    k = self.sample_batch if budget_n is None else min(self.sample_batch, budget_n - drawn)
-                    if k <= 0:
-                        break
-                    buffer = draw_samples(self.sampler, k, problem.dim)
-                    drawn += k
-                    pos = 0
-                target = buffer[pos]
-                pos += 1
-                used += 1
-            n = tree.n
-            nodes = tree.states[:n]
-            dist = conn.cost_to(nodes, target)
-            nearest = int(np.argmin(dist))
-            gap = dist[nearest]
-            if not gap > 0:
-                continue
-            if gap > step:  # straight edges: the point at fraction step / gap of the segment
-                x_new = nodes[nearest] + (step / gap) * (target - nodes[nearest])
-                dist = conn.cost_to(nodes, x_new)
-            else:
-                x_new = target
-            state_checks += 1
-            if not problem.is_valid(x_new[None])[0]:
-                continue
-            radius = min(step, self.connection_radius(n + 1, self._free_measure()))
-            near_mask = dist <= radius
-            near_mask[nearest] = True
-            near = np.flatnonzero(near_mask)
-            d_near = dist[near]
-            edge_checks += near.size
-            free = problem.check_motions(nodes[near], np.broadcast_to(x_new, (near.size, problem.dim)))
-            if not free.any():
-                continue
-            near, d_near = near[free], d_near[free]
-            via = tree.cost[near] + d_near
-            k_best = int(np.argmin(via))
-            new = tree.add(x_new, int(near[k_best]), float(d_near[k_best]))
-            c_new = tree.cost[new]
-            # rewire: sequentially, so a node rewired earlier updates the costs of later ones
-            for j in np.flatnonzero(c_new + d_near < tree.cost[near]):
-                node = int(near[j])
-                if c_new + d_near[j] < tree.cost[node]:
-                    tree.reparent(node, new, float(d_near[j]))
-            if problem.goal.contains_state(x_new):
-                goal_nodes.append(new)
+                self._grow_checked(tree, targets, coefs, step, counters, last_radius)
+            used += k
+            if tree.n > n_before:
+                fresh = np.flatnonzero(problem.goal.contains(tree.states[n_before:tree.n])) + n_before
+                goal_nodes.extend(fresh.tolist())
             if goal_nodes:
                 cand = float(tree.cost[goal_nodes].min())
                 if cand < best:
                     best = cand
                     trace.append((used, budget.elapsed(), best))
+            if k == 0:
+                break
+        if inline is not None:  # the kernel's checks, counted where every other check is
+            problem.motion.edges_checked += int(counters[0])
+            problem.state_checks += int(counters[1])
+        edge_checks = problem.motion.edges_checked - edges_before
+        state_checks = problem.state_checks - states_before
         return self._result(tree, goal_nodes, timed_out, budget, trace, used, drawn, edge_checks, state_checks,
-                            radius, step)
+                            float(last_radius[0]), step)
+
+    def _coef(self) -> float:
+        """The radius coefficient for the current estimate of μ(X_free)."""
+        conn = self.problem.connection
+        return self._radius_coef(conn.ball_dim, conn.ball_ratio(self._free_measure()), self.eta)
+
+    def _grow_checked(self, tree, targets, coefs, step, counters, last_radius) -> None:
+        """:func:`planners._rrt_kernel.grow` for any validator: states and near edges checked by the problem."""
+        problem, d = self.problem, self.problem.dim
+        x_new = np.zeros(d)
+        for i in range(targets.shape[0]):
+            nearest = K.steer(tree.states, tree.link, tree.n, targets[i], step, tree.stack, tree.bound, x_new)
+            if nearest < 0 or not problem.is_valid(x_new[None])[0]:
+                continue
+            big = max(tree.n + 1, 2)
+            last_radius[0] = radius = min(step, coefs[i] * (math.log(big) / big) ** (1.0 / d))
+            m = K.near_set(tree.states, tree.link, tree.n, x_new, radius, nearest, tree.stack, tree.near_idx,
+                           tree.near_d)
+            ok = problem.check_motions(tree.states[tree.near_idx[:m]], np.broadcast_to(x_new, (m, d)))
+            tree.edge_ok[:m] = np.where(ok, K.EDGE_FREE, K.EDGE_BLOCKED)
+            if K.add_node(tree.states, tree.cost, tree.edge, tree.link, tree.n, x_new, tree.near_idx, tree.near_d,
+                          m, tree.edge_ok, False, tree.states[:0], tree.states[:0], tree.sub, counters) >= 0:
+                tree.n += 1
 
     def _result(self, tree, goal_nodes, timed_out, budget, trace, used, drawn, edge_checks, state_checks,
                 radius, step) -> PlanResult:
         n = tree.n
-        info = {"nodes": tree.states[:n].copy(), "parent": tree.parent[:n].copy(), "node_cost": tree.cost[:n].copy(),
+        parent = tree.parent.copy()
+        info = {"nodes": tree.states[:n].copy(), "parent": parent, "node_cost": tree.cost[:n].copy(),
                 "radius": radius, "range": step, "edge_checks": edge_checks, "state_checks": state_checks}
         common = dict(n_samples=drawn, n_used=n, collision_checks=edge_checks, planner=self.name,
                       info=info)
         if goal_nodes:
             goal = goal_nodes[int(np.argmin(tree.cost[goal_nodes]))]
-            path = extract_path(tree.parent[:n], tree.states[:n], goal)
+            path = extract_path(parent, tree.states[:n], goal)
             cost = self.problem.path_cost(path)
             result = PlanResult(status=Status.SOLVED, path=path, cost=cost, time_s=budget.elapsed(),
                                 trace=finish_trace(trace, used, budget.elapsed(), cost), **common)
