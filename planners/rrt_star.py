@@ -31,6 +31,7 @@ from planners.base import (
     require_geometric,
 )
 from planners.core.connection import StraightLine
+from planners.core.goal import BallGoal
 from planners.core.motion import SegmentBoxValidator
 from planners.core.problem import PlanningProblem
 from planners.core.validation import RngLike, c_array, positive, positive_int
@@ -138,12 +139,18 @@ class RRTStar(Planner):
         sampler: the one sampler (default: uniform over X_free). Its states need not
             be valid: they are only steering targets; new nodes are checked for validity.
         seed: reseeds the sampler (and the goal-bias coin) at every ``solve``.
-        goal_samples: goal states used as goal-bias targets (the center is one).
+        goal_samples: goal states used as goal-bias targets: the center, then for a ball
+            goal points spread over its surface (:meth:`~planners.core.BallGoal.surface_points`;
+            the optimal path enters the ball at its surface), for other goals draws from the
+            region. Default: 16·2^(k−1) + 1 for a ball in k coordinates (33 in 2-D, 65 in
+            3-D), the center alone otherwise.
         range: maximum step (cost units) from the nearest node towards a sample.
             Default: 0.2 x the length of the bounds' diagonal (OMPL's ``range``
             default, 0.2 x the space's maximum extent).
         goal_bias: probability in [0, 1) of steering to a goal state (OMPL's default 0.05).
-        eta: the radius's safety factor η in :meth:`radius_formula`.
+        eta: the radius's safety factor η in :meth:`radius_formula`. The default 1.0 (twice
+            the theory's smallest radius) rewires more than OMPL's k-nearest default; it
+            gives lower costs at equal time here (benchmarks/RESULTS.md).
         sample_batch: samples drawn per ``sampler.sample`` call (and run per kernel call).
         max_memory: memory limit of a solve (see :class:`~planners.base.Planner`).
 
@@ -166,9 +173,11 @@ class RRTStar(Planner):
     _param_names = ("seed", "goal_samples", "range", "goal_bias", "eta", "sample_batch")
 
     def __init__(self, problem: PlanningProblem, sampler: Sampler | None = None, *, seed: RngLike = 0,
-                 goal_samples: int = 1, range: float | None = None, goal_bias: float = 0.05, eta: float = 0.1,
-                 sample_batch: int = 64, max_memory=None):
-        super().__init__(problem, sampler, seed=seed, goal_samples=goal_samples, max_memory=max_memory)
+                 goal_samples: int | None = None, range: float | None = None, goal_bias: float = 0.05,
+                 eta: float = 1.0, sample_batch: int = 64, max_memory=None):
+        super().__init__(problem, sampler, seed=seed, goal_samples=1 if goal_samples is None else goal_samples,
+                         max_memory=max_memory)
+        self.goal_samples = None if goal_samples is None else self.goal_samples
         require_geometric(problem, "RRT*")
         conn = problem.connection
         if not (isinstance(conn, StraightLine) and type(conn).costs is StraightLine.costs):
@@ -206,6 +215,17 @@ class RRTStar(Planner):
             return self.range
         space = self.problem.space
         return 0.2 * self.problem.connection.cost(space.low, space.high)
+
+    def _goal_states(self) -> np.ndarray:
+        """The goal-bias targets (see ``goal_samples``), valid ones only (the center always is)."""
+        goal = self.problem.goal
+        if not isinstance(goal, BallGoal):
+            return goal.center[None] if self.goal_samples is None else super()._goal_states()
+        count = 16 * 2 ** (goal.dims.size - 1) + 1 if self.goal_samples is None else self.goal_samples
+        surface = goal.surface_points(count - 1)
+        if len(surface):
+            surface = surface[self.problem.is_valid(surface)]
+        return np.concatenate([goal.center[None], surface])
 
     def memory_estimate(self, n_samples: int) -> float:
         """Peak bytes of the tree (at most one node per iteration; arrays double as they grow)."""

@@ -89,6 +89,39 @@ class BallGoal(GoalRegion):
         out[:, self.dims] += direction * r[:, None]
         return out
 
+    def surface_points(self, count: int) -> np.ndarray:
+        """``count`` states spread over the ball's surface (in ``dims``), shrunk by 1 - 1e-9 to lie inside, (count, d).
+
+        2-D: evenly spaced angles; 3-D: a Fibonacci sphere; higher: seeded normal draws.
+        Coordinates outside ``dims`` are the center's.
+
+        Example:
+            >>> from planners.core import BallGoal
+            >>> pts = BallGoal([0.5, 0.5], 0.1).surface_points(4)
+            >>> pts.round(6).tolist()
+            [[0.6, 0.5], [0.5, 0.6], [0.4, 0.5], [0.5, 0.4]]
+            >>> bool(BallGoal([0.5, 0.5], 0.1).contains(pts).all())
+            True
+        """
+        k, count = self.dims.size, int(count)
+        if count <= 0:
+            return np.zeros((0, self.center.size))
+        if k == 2:
+            ang = 2 * np.pi * np.arange(count) / count
+            u = np.stack([np.cos(ang), np.sin(ang)], axis=1)
+        elif k == 3:
+            i = np.arange(count) + 0.5
+            z = 1 - 2 * i / count
+            phi = np.pi * (1 + 5**0.5) * i
+            rho = np.sqrt(1 - z**2)
+            u = np.stack([rho * np.cos(phi), rho * np.sin(phi), z], axis=1)
+        else:
+            u = np.random.default_rng(0).normal(size=(count, k))
+            u /= np.linalg.norm(u, axis=1, keepdims=True)
+        out = np.repeat(self.center[None], count, axis=0)
+        out[:, self.dims] += self.radius * (1 - 1e-9) * u
+        return out
+
     def to_dict(self) -> dict:
         return {"type": "ball", "center": self.center.tolist(), "radius": self.radius, "dims": self.dims.tolist()}
 

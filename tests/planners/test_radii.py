@@ -22,13 +22,15 @@ BASELINE = json.loads((Path(__file__).parent / "radii_baseline.json").read_text(
 CONNECTIONS = {"line2": StraightLine(2), "line3": StraightLine(3), "di2": DoubleIntegrator(2),
                "di3": DoubleIntegrator(3), "di2w": DoubleIntegrator(2, weights=[0.5, 2.0])}
 PROBLEMS = {"box": one_box, "di": double_integrator_problem}
+#: RRT*'s defaults when the baseline was recorded (now eta = 1.0 and goal states on the ball's surface).
+OLD_RRT = {"eta": 0.1, "goal_samples": 1}
 SOLVES = {  # name: (planner, problem, n_samples, λ-mixture, planner keywords)
     "fmt-box": ("fmt", "box", 500, False, {}), "fmt-box-mix": ("fmt", "box", 400, True, {}),
     "fmt-box-eta": ("fmt", "box", 300, False, {"eta": 0.1}), "fmt-di": ("fmt", "di", 200, False, {}),
     "fmt-di-mix": ("fmt", "di", 200, True, {}), "prm-box": ("prm", "box", 500, False, {}),
     "prm-box-batch": ("prm", "box", 400, False, {"batch": 100}), "prm-box-mix": ("prm", "box", 400, True, {}),
-    "prm-di": ("prm", "di", 150, False, {}), "rrt-box": ("rrt", "box", 400, False, {}),
-    "rrt-box-range": ("rrt", "box", 400, False, {"range": 1.0}), "bit-box": ("bit", "box", 500, False, {}),
+    "prm-di": ("prm", "di", 150, False, {}), "rrt-box": ("rrt", "box", 400, False, OLD_RRT),
+    "rrt-box-range": ("rrt", "box", 400, False, {"range": 1.0, **OLD_RRT}), "bit-box": ("bit", "box", 500, False, {}),
     "bit-box-mix": ("bit", "box", 400, True, {}),
 }
 
