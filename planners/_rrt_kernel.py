@@ -272,6 +272,7 @@ def grow(states, cost, edge, link, n, targets, coef, inv_dim, step, low, high, b
     radius of the last valid new state. Returns the new tree size.
     """
     x_new = np.empty(states.shape[1])
+    inline = n >= 0  # True, as a runtime bool: add_node keeps the one specialisation the planner's Python path uses
     for i in range(targets.shape[0]):
         nearest = steer(states, link, n, targets[i], step, stack, bound, x_new)
         if nearest < 0:
@@ -284,7 +285,7 @@ def grow(states, cost, edge, link, n, targets, coef, inv_dim, step, low, high, b
         last_radius[0] = radius
         m = near_set(states, link, n, x_new, radius, nearest, stack, near_idx, near_d)
         edge_ok[:m] = EDGE_UNKNOWN
-        if add_node(states, cost, edge, link, n, x_new, near_idx, near_d, m, edge_ok, True, box_lo, box_hi, sub,
+        if add_node(states, cost, edge, link, n, x_new, near_idx, near_d, m, edge_ok, inline, box_lo, box_hi, sub,
                     counters) >= 0:
             n += 1
     return n

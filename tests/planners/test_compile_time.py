@@ -23,10 +23,13 @@ def times(problem, n, repeats):
     return [FMTStar(problem, seed=s).solve(n_samples=n).time_s for s in range(repeats)]
 
 out = {"box": times(one_box(), 1000, 10), "di": times(double_integrator_problem(), 150, 5)}
-from planners import _fmt_kernel
+from planners.rrt_star import RRTStar
+out["rrt"] = [RRTStar(one_box(), seed=s).solve(n_samples=2000).time_s for s in range(5)]
+from planners import _fmt_kernel, _rrt_kernel
 from planners.core import _di_kernel, boxes, graph
 kernels = [_fmt_kernel.fmt_expand, _fmt_kernel.offer_edges, boxes._points_in_boxes_kernel,
-           boxes._segments_free_kernel, graph._csr_fill, _di_kernel.pair_costs, _di_kernel.solve_rows]
+           boxes._segments_free_kernel, graph._csr_fill, _di_kernel.pair_costs, _di_kernel.solve_rows,
+           _rrt_kernel.grow, _rrt_kernel.kd_insert, _rrt_kernel.steer, _rrt_kernel.near_set, _rrt_kernel.add_node]
 out["signatures"] = {k.__name__: len(k.signatures) for k in kernels}
 print(json.dumps(out))
 """
@@ -42,7 +45,7 @@ def test_first_solve_on_a_cold_cache_takes_as_long_as_later_ones(tmp_path):
                           timeout=600)
     assert done.returncode == 0, done.stderr
     out = json.loads(done.stdout.strip().splitlines()[-1])
-    for name in ("box", "di"):
+    for name in ("box", "di", "rrt"):
         first, later = out[name][0], sorted(out[name][1:])
         median = later[len(later) // 2]
         assert first <= 3 * median + 0.05, f"{name}: first solve {first:.3f} s, later median {median:.3f} s"
