@@ -36,6 +36,7 @@ from typing import Any
 
 import numpy as np
 
+from planners.core.goal import BallGoal
 from planners.core.problem import PlanningProblem
 from planners.errors import InvalidInput, MissingDependency
 from planners.samplers.base import Sampler
@@ -98,26 +99,11 @@ def box_validity_callback(lo, hi) -> Callable[[Any], bool]:
 def goal_surface_points(center, radius: float, count: int) -> np.ndarray:
     """``count`` points spread over the sphere of ``radius`` around ``center``, shape (count, d).
 
-    2-D: evenly spaced angles; 3-D: a Fibonacci sphere; higher: seeded normal draws.
-    Points are shrunk by a factor ``1 - 1e-9`` so they lie strictly inside the ball.
+    :meth:`planners.core.BallGoal.surface_points` (2-D: evenly spaced angles; 3-D: a
+    Fibonacci sphere; higher: seeded normal draws), shrunk by ``1 - 1e-9`` so the
+    points lie strictly inside the ball.
     """
-    center = np.asarray(center, dtype=np.float64)
-    d = center.size
-    if count <= 0:
-        return np.zeros((0, d))
-    if d == 2:
-        ang = 2 * np.pi * np.arange(count) / count
-        u = np.stack([np.cos(ang), np.sin(ang)], axis=1)
-    elif d == 3:
-        i = np.arange(count) + 0.5
-        z = 1 - 2 * i / count
-        phi = np.pi * (1 + 5**0.5) * i
-        rho = np.sqrt(1 - z**2)
-        u = np.stack([rho * np.cos(phi), rho * np.sin(phi), z], axis=1)
-    else:
-        u = np.random.default_rng(0).normal(size=(count, d))
-        u /= np.linalg.norm(u, axis=1, keepdims=True)
-    return center + radius * (1 - 1e-9) * u
+    return BallGoal(np.asarray(center, dtype=np.float64), radius).surface_points(count)
 
 
 def ball_goal(ob, si, center, radius: float, surface: np.ndarray):
