@@ -3,7 +3,7 @@
 Example:
     >>> from lsd.shipped import SHIPPED, shipped_model_dir
     >>> sorted(SHIPPED)
-    ['geometric2d', 'multirobot3', 'narrow_passage']
+    ['geometric2d', 'multirobot3', 'narrow_passage', 'spacecraft']
     >>> (shipped_model_dir("geometric2d") / "config.json").is_file()
     True
 """
@@ -19,7 +19,7 @@ __all__ = ["SHIPPED", "shipped_models_dir", "shipped_model_dir"]
 
 #: shipped model folder name -> the env id it was trained for
 SHIPPED = {"geometric2d": "lsd/Geometric2D-v0", "narrow_passage": "lsd/NarrowPassage-v0",
-           "multirobot3": "lsd/MultiRobot3-v0"}
+           "multirobot3": "lsd/MultiRobot3-v0", "spacecraft": "lsd/Spacecraft-v0"}
 
 
 def shipped_models_dir() -> Path:

@@ -67,9 +67,11 @@ def dependent_rows(x: np.ndarray, y: np.ndarray, problem: np.ndarray, k: int) ->
 
 
 def default_recon_weights(problem, d: int, dependent: int) -> tuple[float, ...]:
-    """Reconstruction weights per dimension: 1 on positions, 0.5 on velocities (the reference's), per state."""
+    """Reconstruction weights per dimension: 1 on positions, 0.5 on velocities (the reference's), 1 on the joint
+    angles of a body with joints (the spacecraft's arms), per state."""
     k = getattr(problem.connection, "k", None)
-    per_state = [1.0] * d if k is None else [1.0] * k + [0.5] * (d - k)
+    joints = int(getattr(problem.connection, "joints", 0) or 0)
+    per_state = [1.0] * d if k is None else [1.0] * k + [0.5] * (d - k - joints) + [1.0] * joints
     return tuple(per_state * dependent)
 
 

@@ -164,9 +164,9 @@ def _label(lam: float) -> str:
     return f"learned:{lam:g}"
 
 
-def _alike(rows_by_run) -> tuple[str, bool | None]:
+def _alike(rows_by_run, run: str = "fmt") -> tuple[str, bool | None]:
     """λ >= 0.25 converge alike: their mean normalized costs at the largest N within 3% of each other."""
-    rows = rows_by_run["fmt"]
+    rows = rows_by_run[run]
     top = max(r["n_samples"] for r in rows)
     costs = {lam: table(rows, _label(lam), "cost")[top] for lam in LAMBDAS if lam >= 0.25}
     finite = [c for c in costs.values() if math.isfinite(c)]
@@ -175,18 +175,18 @@ def _alike(rows_by_run) -> tuple[str, bool | None]:
     return f"normalized cost at N = {top}: {text} (spread {_fmt(spread)})", bool(spread <= 0.03) if finite else None
 
 
-def _high_lambda_fails(rows_by_run) -> tuple[str, bool | None]:
+def _high_lambda_fails(rows_by_run, run: str = "fmt") -> tuple[str, bool | None]:
     """λ >= 0.75 keep failing on a few problems: success below 100% at the largest N while λ = 0.5 is at 100%."""
-    rows = rows_by_run["fmt"]
+    rows = rows_by_run[run]
     top = max(r["n_samples"] for r in rows)
     success = {lam: table(rows, _label(lam), "success")[top] for lam in LAMBDAS}
     text = ", ".join(f"λ = {lam:g}: {s:.0%}" for lam, s in success.items())
     return f"success at N = {top}: {text}", bool(min(success[0.9], success[1.0]) < 1.0 <= success[0.5] + 1e-9)
 
 
-def _runtime_rises(rows_by_run) -> tuple[str, bool | None]:
+def _runtime_rises(rows_by_run, run: str = "fmt") -> tuple[str, bool | None]:
     """Runtime rises quickly above 0.5: median time at the largest N for λ = 0.9 at least 1.5x that of λ = 0.5."""
-    rows = rows_by_run["fmt"]
+    rows = rows_by_run[run]
     top = max(r["n_samples"] for r in rows)
     times = {lam: median_time(rows, _label(lam), top) for lam in LAMBDAS}
     text = ", ".join(f"λ = {lam:g}: {1e3 * t:.0f} ms" for lam, t in times.items())
@@ -194,35 +194,48 @@ def _runtime_rises(rows_by_run) -> tuple[str, bool | None]:
 
 
 def _lambda_figure(out: Path, rows_by_run, quick: bool) -> list[Path]:
-    rows = rows_by_run["fmt"]
-    top = max(r["n_samples"] for r in rows)
+    """Fig. 10: success, cost and time at the largest N against λ, one line per system."""
     fig = Figure(figsize=(10, 3.5), dpi=100)
     axes = fig.subplots(1, 3)
     lams = list(LAMBDAS)
-    for ax, (what, label) in zip(axes, (("success", "success rate"), ("cost", "normalized cost (solved)"))):
-        ax.plot(lams, [table(rows, _label(lam), what)[top] for lam in lams], "-o")
+    for run, label in (("fmt", "NarrowPassage"), ("spacecraft", "Spacecraft")):
+        rows = rows_by_run.get(run)
+        if not rows:
+            continue
+        top = max(r["n_samples"] for r in rows)
+        for ax, what in zip(axes, ("success", "cost")):
+            ax.plot(lams, [table(rows, _label(lam), what)[top] for lam in lams], "-o", label=f"{label}, N = {top}")
+        axes[2].plot(lams, [1e3 * median_time(rows, _label(lam), top) for lam in lams], "-o", label=f"{label}, N = {top}")
+    for ax, ylabel in zip(axes, ("success rate", "normalized cost (solved)", "median planning time (ms)")):
         ax.set_xlabel("λ")
-        ax.set_ylabel(label)
-        ax.set_title(f"N = {top}")
-    axes[2].plot(lams, [1e3 * median_time(rows, _label(lam), top) for lam in lams], "-o")
-    axes[2].set_xlabel("λ")
-    axes[2].set_ylabel("median planning time (ms)")
-    for ax in axes:
+        ax.set_ylabel(ylabel)
         ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
     fig.tight_layout()
     path = out / "lambda.png"
     fig.savefig(path)
     return [path]
 
 
+def _on(measure, run: str):
+    """``measure`` on the rows of ``run``."""
+    return lambda rows_by_run: measure(rows_by_run, run)
+
+
 LAMBDA_SWEEP = Experiment(
     name="lambda-sweep", figure="Fig. 10",
-    summary="The learned fraction λ ∈ {0, …, 1} on NarrowPassage (the spacecraft system is not built yet), FMT*.",
+    summary="The learned fraction λ ∈ {0, …, 1} on NarrowPassage (run fmt) and on the spacecraft (run spacecraft), FMT*.",
     runs=(Run("fmt", "lsd/NarrowPassage-v0", tuple(_label(lam) for lam in LAMBDAS), (100, 200, 500, 1000, 2000),
-              "fmt", "narrow_passage", problems=30, quick_budgets=(100, 300)),),
-    claims=(Claim("λ ≥ 0.25 converge alike", _alike),
-            Claim("λ ≥ 0.75 keep failing on a few problems as N grows", _high_lambda_fails),
-            Claim("runtime rises quickly for λ above 0.5", _runtime_rises)),
+              "fmt", "narrow_passage", problems=30, quick_budgets=(100, 300)),
+          Run("spacecraft", "lsd/Spacecraft-v0", tuple(_label(lam) for lam in LAMBDAS), (100, 200, 500, 1000),
+              "fmt", "spacecraft", problems=30, quick_budgets=(50, 100))),
+    claims=(Claim("λ ≥ 0.25 converge alike (NarrowPassage)", _alike),
+            Claim("λ ≥ 0.75 keep failing on a few problems as N grows (NarrowPassage)", _high_lambda_fails),
+            Claim("runtime rises quickly for λ above 0.5 (NarrowPassage)", _runtime_rises),
+            Claim("λ ≥ 0.25 converge alike (spacecraft, the paper's system)", _on(_alike, "spacecraft")),
+            Claim("λ ≥ 0.75 keep failing on a few problems as N grows (spacecraft)",
+                  _on(_high_lambda_fails, "spacecraft")),
+            Claim("runtime rises quickly for λ above 0.5 (spacecraft)", _on(_runtime_rises, "spacecraft"))),
     figures=_lambda_figure,
     notes=("λ = 0 is `learned:0` (all uniform, through the same mixture code path).",),
 )

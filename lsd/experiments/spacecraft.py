@@ -1,0 +1,121 @@
+"""The spacecraft experiment (the paper's Figs. 4–5): learned distributions and convergence on the 12-D system.
+
+Example:
+    >>> from lsd.experiments.spacecraft import SPACECRAFT
+    >>> SPACECRAFT.runs[0].samplers
+    ('uniform', 'hybrid', 'learned:0.5', 'learned:0.9')
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import gymnasium as gym
+from matplotlib.figure import Figure
+
+from lsd.demonstrations import solve_demonstration
+from lsd.experiments.base import EVALUATION_SEED, Claim, Experiment, Run, table
+from lsd.shipped import shipped_model_dir
+from wrappers.samplers import make_sampler
+
+__all__ = ["SPACECRAFT", "SC_BUDGETS", "learned_distribution_figure"]
+
+SC_BUDGETS = (50, 100, 200, 500, 1000, 2000)
+ENV_ID = "lsd/Spacecraft-v0"
+#: the projections of Fig. 4: (x index, y index, label)
+PROJECTIONS = ((0, 1, "x", "y"), (0, 3, "x", "ẋ"), (6, 7, "α (left)", "β₁ (left)"), (7, 8, "β₁ (left)", "β₂ (left)"))
+
+
+def _fmt(value: float) -> str:
+    return "—" if not math.isfinite(value) else f"{value:.3f}"
+
+
+def _first(success: dict, level: float):
+    return next((n for n in sorted(success) if success[n] >= level - 1e-9), None)
+
+
+def _order_of_magnitude_success(rows_by_run) -> tuple[str, bool | None]:
+    """"About an order of magnitude better in finding solutions": samples each needs for 90% solved (ratio >= 5),
+    and the success rates at the smallest N."""
+    rows = rows_by_run["fmt"]
+    us, ls = table(rows, "uniform", "success"), table(rows, "learned:0.5", "success")
+    low = min(us)
+    nu, nl = _first(us, 0.9), _first(ls, 0.9)
+    text = (f"success at N = {low}: uniform {us[low]:.0%}, learned:0.5 {ls[low]:.0%}, learned:0.9 "
+            f"{table(rows, 'learned:0.9', 'success')[low]:.0%}; ≥ 90% solved: uniform from N = {nu}, "
+            f"learned:0.5 from N = {nl}")
+    if nu is None or nl is None:
+        return text, None if nu is None else False
+    return f"{text} ({nu / nl:.1f}× fewer samples)", nu / nl >= 5
+
+
+def _cost_immediately(rows_by_run) -> tuple[str, bool | None]:
+    """Learned:0.5 within 5% of the best at the first N where it solves >= 90% ("almost immediately, within a few
+    percent"), while uniform at the largest N is more than 60% above the best."""
+    rows = rows_by_run["fmt"]
+    ls, lc, uc = table(rows, "learned:0.5", "success"), table(rows, "learned:0.5", "cost"), table(rows, "uniform", "cost")
+    n = _first(ls, 0.9)
+    top = max(uc)
+    if n is None:
+        return "learned:0.5 never solves 90% of the problems", False
+    text = (f"learned:0.5 at N = {n} (first N with ≥ 90% solved): {_fmt(lc[n])}; uniform at N = {top}: "
+            f"{_fmt(uc[top])} (normalized cost, solved problems)")
+    return text, bool(lc[n] <= 1.05 and uc[top] > 1.6)
+
+
+def learned_distribution_figure(out: Path, model, seeds, n_samples: int = 300, demo_samples: int = 1000,
+                                name: str = "learned_distributions.png") -> Path:
+    """Fig. 4: learned samples for each problem ``seeds`` in the x–y, x–ẋ, α–β₁ and β₁–β₂ projections.
+
+    Each problem's learned samples (``learned:1``, ``n_samples``) in its colour, its start as a circle, draws
+    from its goal region in blue, and the states of a near-optimal plan of that problem (the training
+    recipe: best of 2 FMT* runs at ``demo_samples``) in black.
+    """
+    env = gym.make(ENV_ID)
+    fig = Figure(figsize=(16, 4.2), dpi=100)
+    axes = fig.subplots(1, len(PROJECTIONS))
+    for seed, color in zip(seeds, ("tab:red", "tab:purple", "tab:orange")):
+        env.reset(seed=int(seed))
+        base = env.unwrapped
+        problem = base.problem
+        sampler = make_sampler("learned:1", problem, seed=0, model=model, conditioning=base.conditioning_vector())
+        samples = sampler.sample(n_samples)
+        goal = problem.goal.sample(300, rng=0)
+        demo = solve_demonstration(ENV_ID, {}, seed=int(seed), n_samples=demo_samples, runs=2)
+        for ax, (i, j, xl, yl) in zip(axes, PROJECTIONS):
+            ax.scatter(samples[:, i], samples[:, j], s=5, c=color, alpha=0.55, linewidths=0,
+                       label=f"learned, problem {seed}")
+            ax.scatter(goal[:, i], goal[:, j], s=3, c="tab:blue", alpha=0.25, linewidths=0)
+            if demo["solved"]:
+                ax.scatter(demo["x"][:, i], demo["x"][:, j], s=5, c="k", linewidths=0)
+            ax.plot(problem.start[i], problem.start[j], "o", ms=9, mfc=color, mec="k")
+            ax.set_xlabel(xl)
+            ax.set_ylabel(yl)
+    axes[0].legend(fontsize=7, loc="best")
+    axes[0].set_title("positions: learned (colour), goal region (blue), plan (black)", fontsize=8)
+    fig.tight_layout()
+    path = Path(out) / name
+    fig.savefig(path)
+    return path
+
+
+def _figures(out: Path, rows_by_run, quick: bool) -> list[Path]:
+    model = shipped_model_dir("spacecraft")
+    return [learned_distribution_figure(out, model, (EVALUATION_SEED, EVALUATION_SEED + 1),
+                                        n_samples=100 if quick else 300, demo_samples=200 if quick else 1000)]
+
+
+SPACECRAFT = Experiment(
+    name="spacecraft", figure="Figs. 4–5",
+    summary="Spacecraft debris recovery (12-D): learned λ = 0.5 and 0.9 against uniform and hybrid, FMT*.",
+    runs=(Run("fmt", ENV_ID, ("uniform", "hybrid", "learned:0.5", "learned:0.9"), SC_BUDGETS, "fmt", "spacecraft",
+              quick_budgets=(50, 150)),),
+    claims=(Claim("about an order of magnitude better success rate than uniform sampling",
+                  _order_of_magnitude_success),
+            Claim("learned converges almost immediately to within a few percent of the best; uniform stays more "
+                  "than 60% above it", _cost_immediately)),
+    figures=_figures,
+    notes=("The paper runs uniform to 10,000 samples; here the largest N is 2000 (FMT\\* at N = 5000 takes ~17 s "
+           "per solve on this 12-D system on one core: benchmarks/RESULTS.md).",),
+)
