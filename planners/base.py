@@ -15,6 +15,8 @@ import numpy as np
 
 from planners.core import memory
 from planners.core.budget import Budget
+from planners.core.density import crowding_ratios, local_radii
+from planners.core.graph import NeighborGraph
 from planners.core.problem import PlanningProblem
 from planners.core.validation import RngLike, as_states, positive_int
 from planners.errors import InvalidInput
@@ -105,6 +107,34 @@ class Planner(ABC):
         if cov is None or cov < 1:
             return n_nodes
         return n_nodes - n_sampled + int(min(cov, n_sampled))
+
+    def _last_uniform(self, k: int) -> np.ndarray:
+        """Which of the ``k`` states the last ``sample(k)`` returned are uniform (``sampler.last_uniform``),
+        as (k,) bool; all True when the sampler does not say (every state then counts, as in ``_radius_count``)."""
+        mask = getattr(self.sampler, "last_uniform", None)
+        if mask is None or getattr(self.sampler, "coverage_samples", None) is None or np.shape(mask) != (k,):
+            return np.ones(k, dtype=bool)
+        return np.asarray(mask, dtype=bool)
+
+    def _radius_graph(self, states, core, radius: float, n_radius: int, local: bool) -> NeighborGraph:
+        """The neighbour graph at ``radius`` (the formula's for ``n_radius`` core states), adapted to density.
+
+        With ``local`` and some states outside ``core`` (shape (n,) bool: the start, goal states and
+        uniform samples), every core-core edge within ``radius`` is kept — the graph the guarantees
+        need — and each other edge is kept when within both its ends' own radii
+        (:func:`planners.core.density.local_radii`: the formula at the local density, never above
+        ``radius``; :meth:`~planners.core.connection.ConnectionModel.neighbor_graph_local`).
+        Otherwise, every edge within ``radius``.
+        """
+        conn = self.problem.connection
+        if not local or core.all():
+            return conn.neighbor_graph(states, radius)
+        space = self.problem.space
+        ratio = crowding_ratios(states, core, space.low, space.extent)
+        base = self.connection_radius(n_radius, 1.0)
+        radii = local_radii(ratio, n_radius, radius, lambda m: radius * self.connection_radius(m, 1.0) / base,
+                            conn.ball_dim)
+        return conn.neighbor_graph_local(states, radii, core, radius)
 
     def _free_measure(self) -> float:
         """μ(X_free): from the sampler's own estimate (the uniform rejection rate) when it has one,

@@ -175,6 +175,10 @@ class _Recording:
     def free_fraction(self):
         return getattr(self.inner, "free_fraction", None)
 
+    @property
+    def last_uniform(self):
+        return getattr(self.inner, "last_uniform", None)
+
 
 def check_sampler_is_the_one_hook(make: PlannerFactory, problem, n_samples=500, time_limit=None) -> None:
     """Every sample comes from ``planner.sampler``: a recording wrapper sees them all and changes nothing."""

@@ -73,16 +73,27 @@ class FMTStar(Planner):
         lazy: "auto" or True (lazy checks; compiled exact checks for box worlds), or False
             (every candidate edge checked up front).
         goal_samples: states from the goal region added to the samples.
+        local_radius: adapt neighbourhoods to density (``neighbors="radius"``, with a sampler that says
+            which of its states are uniform, ``sampler.last_uniform``: the λ-mixture does). Every edge
+            between two uniform states (or the start and goal states) within the radius is kept — the
+            graph the guarantees are proved on — and every other edge only within both its ends'
+            *local* radii: the radius formula at the local density of all states
+            (:mod:`planners.core.density`). Where learned states crowd this cuts their hundreds of
+            neighbours; elsewhere, and for samplers that do not say, the graph is unchanged. True,
+            False, or "auto" (default): True for connection models that are not straight lines (the
+            double integrator, whose exact 2PBVP neighbour queries dominate the time), False for
+            straight lines (whose KD-tree radius query is cheaper than the density estimate; see
+            benchmarks/RESULTS.md §9).
         max_memory: memory limit of a solve (see :class:`~planners.base.Planner`).
     """
 
     name = "fmt"
-    _param_names = ("eta", "radius", "neighbors", "k", "lazy", "seed", "goal_samples")
+    _param_names = ("eta", "radius", "neighbors", "k", "lazy", "seed", "goal_samples", "local_radius")
 
     def __init__(self, problem: PlanningProblem, sampler: Sampler | None = None, *, seed: RngLike = 0,
                  eta: float | None = None,
                  radius: float | None = None, neighbors: str = "radius", k: int | None = None, lazy="auto",
-                 goal_samples: int = 1, max_memory=None):
+                 goal_samples: int = 1, local_radius="auto", max_memory=None):
         if eta is None:
             self.eta = getattr(getattr(problem, "connection", None), "default_eta", 0.5)
         else:
@@ -95,6 +106,9 @@ class FMTStar(Planner):
         if lazy not in ("auto", True, False):
             raise InvalidInput("lazy", "'auto', True or False", lazy)
         self.lazy = lazy
+        if local_radius not in ("auto", True, False):
+            raise InvalidInput("local_radius", "'auto', True or False", local_radius)
+        self.local_radius = local_radius
         super().__init__(problem, sampler, seed=seed, goal_samples=goal_samples, max_memory=max_memory)
 
     @staticmethod
@@ -141,6 +155,7 @@ class FMTStar(Planner):
             with deadline(budget):  # sampling and the neighbour graph stop at the time limit
                 t = time.perf_counter()
                 samples = draw_samples(self.sampler, n_samples, problem.dim)
+                uniform = self._last_uniform(n_samples)
                 goal_states = self._goal_states()
                 states = np.concatenate([problem.start[None], samples, goal_states])
                 n = states.shape[0]
@@ -158,7 +173,9 @@ class FMTStar(Planner):
                 else:
                     n_radius = self._radius_count(n, samples.shape[0])
                     used_radius = self.radius or self.connection_radius(n_radius, self._free_measure())
-                    fwd = conn.neighbor_graph(states, used_radius)
+                    core = np.concatenate([[True], uniform, np.ones(goal_states.shape[0], dtype=bool)])
+                    local = self.local_radius is True or (self.local_radius == "auto" and not conn.straight)
+                    fwd = self._radius_graph(states, core, used_radius, n_radius, local)
                 split["neighbors_s"] = time.perf_counter() - t
                 poll()
         except BudgetStop:  # no graph yet, hence no path

@@ -72,6 +72,52 @@ class ConnectionModel(ABC):
         """The ``k`` cheapest outgoing connections of every state (optional for a model)."""
         raise NotImplementedError(f"{type(self).__name__} has no k-nearest neighbour queries")
 
+    def neighbor_graph_local(self, states, radii, core, core_radius: float) -> NeighborGraph:
+        """Neighbourhoods that adapt to density, around a core graph that is kept whole.
+
+        Every directed edge ``i -> j`` (i != j) between two ``core`` states with ``cost <= core_radius``,
+        and every other one with ``cost <= min(radii[i], radii[j])`` (within both ends' radii; the
+        radii are first clipped to ``core_radius``). So the graph lies between the core states' own
+        radius graph and the full graph at ``core_radius``: it drops only edges with a non-core end
+        whose cost exceeds one of its ends' radii.
+
+        Models with the hooks ``_local_embedding`` and ``_local_costs`` (straight lines, the double
+        integrator) examine only those pairs, a radius level at a time (:func:`local_pairs`: keep the
+        radii on a few levels); any other model gets the full graph at ``core_radius``, filtered.
+
+        Args:
+            states: shape (n, d).
+            radii: shape (n,), each state's radius (> 0).
+            core: shape (n,) bool, the states whose mutual edges are all kept.
+            core_radius: the radius of the core graph.
+
+        Example:
+            >>> import numpy as np
+            >>> from planners.core.connection import StraightLine
+            >>> x = np.array([[0.0, 0.0], [0.2, 0.0], [0.35, 0.0], [0.4, 0.0]])
+            >>> g = StraightLine(2).neighbor_graph_local(x, 0.1, [True, False, True, False], 0.4)
+            >>> [sorted(g.neighbors(i).tolist()) for i in range(4)]   # core 0-2 (0.35) kept, 0-1 (0.2) not
+            [[2], [], [0, 3], [2]]
+        """
+        states = np.asarray(states, dtype=np.float64)
+        n = states.shape[0]
+        core = np.broadcast_to(np.asarray(core, dtype=bool), (n,))
+        core_radius = float(core_radius)
+        radii = np.minimum(np.broadcast_to(np.asarray(radii, dtype=np.float64), (n,)), core_radius)
+        if not hasattr(self, "_local_embedding"):
+            full = self.neighbor_graph(states, core_radius)
+            src = full.sources()
+            keep = (core[src] & core[full.indices]) | (full.costs <= np.minimum(radii[src], radii[full.indices]))
+            return NeighborGraph.from_edges(n, src[keep], full.indices[keep], full.costs[keep])
+        src, dst, cost = [np.zeros(0, dtype=np.int64)], [np.zeros(0, dtype=np.int64)], [np.zeros(0)]
+        for i, j, rho in local_pairs(lambda r: self._local_embedding(states, r), radii, core, core_radius):
+            fwd, rev = self._local_costs(states, i, j, rho)
+            kf, kr = np.isfinite(fwd), np.isfinite(rev)
+            src += [i[kf], j[kr]]
+            dst += [j[kf], i[kr]]
+            cost += [fwd[kf], rev[kr]]
+        return NeighborGraph.from_edges(n, np.concatenate(src), np.concatenate(dst), np.concatenate(cost))
+
     def cost_to(self, states, target) -> np.ndarray:
         """Costs from each of ``states`` (n, d) to one ``target`` (d,)."""
         states = np.asarray(states, dtype=np.float64)
@@ -165,6 +211,46 @@ def pairs_in_blocks(z, radius: float, target_pairs: int = 1 << 15):
         lo = hi
 
 
+#: Rows of one KD-tree block in :func:`local_pairs` (bounds the memory of one query).
+LOCAL_BLOCK_ROWS = 4096
+
+
+def local_pairs(embed, radii, core, core_radius: float):
+    """The pairs :meth:`ConnectionModel.neighbor_graph_local` examines, each once, as ``(i, j, rho)`` blocks.
+
+    ``embed(rho)`` gives ``(z, q)``: points (n, k) such that any pair with a cost <= rho (either way)
+    lies within Euclidean ``q`` in ``z``. Level ``rho = core_radius`` pairs the core states among
+    themselves and the states of that radius among themselves; each smaller level ``rho`` pairs its
+    states with each other and with the states of larger radius, leaving out core-core pairs. So a
+    pair is examined at the smaller of its two radii, or at ``core_radius`` when both ends are core.
+    The deadline is polled between blocks.
+    """
+    top_set = core | (radii == core_radius)
+    for rho in np.unique(np.append(radii, core_radius))[::-1]:  # from core_radius down
+        rho = float(rho)
+        z, q = embed(rho)
+        top = rho == core_radius
+        within = np.flatnonzero(top_set) if top else np.flatnonzero(radii == rho)
+        if within.size > 1:
+            p = cKDTree(z[within]).query_pairs(q, output_type="ndarray")
+            i, j = within[p[:, 0]], within[p[:, 1]]
+            both_core = core[i] & core[j]
+            keep = both_core | ((radii[i] == rho) & (radii[j] == rho)) if top else ~both_core
+            yield np.ascontiguousarray(i[keep], dtype=np.int64), np.ascontiguousarray(j[keep], dtype=np.int64), rho
+            budget.poll()
+        a = np.flatnonzero(radii == rho)
+        b = np.flatnonzero(radii > rho)
+        if a.size and b.size:
+            tree_b = cKDTree(z[b])
+            for lo in range(0, a.size, LOCAL_BLOCK_ROWS):
+                rows = a[lo:lo + LOCAL_BLOCK_ROWS]
+                found = cKDTree(z[rows]).sparse_distance_matrix(tree_b, q, output_type="ndarray")
+                i, j = rows[found["i"]], b[found["j"]]
+                keep = ~(core[i] & core[j])
+                yield np.ascontiguousarray(i[keep], dtype=np.int64), np.ascontiguousarray(j[keep], dtype=np.int64), rho
+                budget.poll()
+
+
 def _pieces(counts, m: int, max_points: int, dim: int, resolution: float):
     """Ranges ``(first, last)`` of consecutive connections with at most ``max_points`` states each, or one
     longer connection alone; one whose states cannot fit in memory is refused (naming ``resolution``)."""
@@ -217,6 +303,15 @@ class StraightLine(ConnectionModel):
         i, j = pairs[:, 0], pairs[:, 1]
         c = self.costs(states[i], states[j])
         return NeighborGraph.from_edges(n, np.concatenate([i, j]), np.concatenate([j, i]), np.concatenate([c, c]))
+
+    def _local_embedding(self, states, rho: float):
+        """:func:`local_pairs`' embedding: the states themselves, at Euclidean distance ``rho``."""
+        return states, rho
+
+    def _local_costs(self, states, i, j, rho: float):
+        """Costs of the pairs ``i[e] - j[e]`` (both ways, the same); the KD-tree already kept those within ``rho``."""
+        c = self.costs(states[i], states[j])
+        return c, c
 
     def neighbor_graph_knn(self, states, k: int) -> NeighborGraph:
         states = np.asarray(states, dtype=np.float64)

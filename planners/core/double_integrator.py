@@ -359,15 +359,10 @@ class DoubleIntegrator(ConnectionModel):
         Survivors get the exact J*, and edges with J* <= ρ are kept. Pairs of
         identical states get cost 0 both ways.
         """
-        k, rho = self.k, float(radius)
-        wp, wv = states[:, :k] * self._sqrt_w, states[:, k:] * self._sqrt_w
-        v_bound = rho / 2.0
-        p_bound = rho * float(np.sqrt(np.max(np.einsum("ij,ij->i", wv, wv)))) + 3.0 * rho * rho / 32.0
-        alpha = min(1.0, float(np.linalg.norm(wp.max(axis=0) - wp.min(axis=0))) / p_bound)
-        z = np.hstack([wp / p_bound, wv / v_bound])
+        rho = float(radius)
+        z, query = self._local_embedding(states, rho)
         states = c_array(states)
         src, dst, cost = [np.zeros(0, dtype=np.int64)], [np.zeros(0, dtype=np.int64)], [np.zeros(0)]
-        query = math.sqrt(1.0 + alpha * alpha) * (1 + _SLACK)
         stoppable = budget.active() and states.shape[0] > BLOCKED_GRAPH_STATES
         for i, j in (pairs_in_blocks(z, query) if stoppable else _candidate_blocks(z, query)):
             budget.poll()
@@ -377,6 +372,20 @@ class DoubleIntegrator(ConnectionModel):
             dst += [j[kf], i[kr]]
             cost += [fwd[kf], rev[kr]]
         return np.concatenate(src), np.concatenate(dst), np.concatenate(cost)
+
+    def _local_embedding(self, states, rho: float):
+        """The scaled embedding ``z`` of :meth:`_edges` (step 4) and its query radius: pairs with J* <= rho
+        either way lie within it."""
+        k = self.k
+        wp, wv = states[:, :k] * self._sqrt_w, states[:, k:] * self._sqrt_w
+        p_bound = rho * float(np.sqrt(np.max(np.einsum("ij,ij->i", wv, wv)))) + 3.0 * rho * rho / 32.0
+        alpha = min(1.0, float(np.linalg.norm(wp.max(axis=0) - wp.min(axis=0))) / p_bound)
+        return np.hstack([wp / p_bound, wv / (rho / 2.0)]), math.sqrt(1.0 + alpha * alpha) * (1 + _SLACK)
+
+    def _local_costs(self, states, i, j, rho: float):
+        """J* of ``i[e] -> j[e]`` and ``j[e] -> i[e]``, inf where above ``rho`` (the filters of :meth:`_edges`)."""
+        fwd, rev = pair_costs(c_array(states), i, j, self._sqrt_w, rho)
+        return np.where(fwd <= rho, fwd, np.inf), np.where(rev <= rho, rev, np.inf)
 
     def neighbor_graph(self, states, radius: float) -> NeighborGraph:
         """Every directed edge ``i -> j`` (i != j) with ``J*(states[i], states[j]) <= radius``.

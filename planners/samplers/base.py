@@ -35,12 +35,14 @@ class Sampler(ABC):
         self.rng = as_generator(rng)
         self.drawn = 0  # raw draws, before rejection
         self.accepted = 0
+        self.last_uniform: np.ndarray | None = None
 
     def reset(self, seed: RngLike = None) -> None:
         """Reseed the generator and clear the counters."""
         self.rng = as_generator(seed)
         self.drawn = 0
         self.accepted = 0
+        self.last_uniform = None
 
     @abstractmethod
     def sample(self, n: int) -> np.ndarray:
@@ -67,6 +69,12 @@ class Sampler(ABC):
         (1 − λ)N"). None (the default) means: count every returned state.
         """
         return None
+
+    #: Provenance of the last ``sample(n)`` call's states: shape (n,) bool, True where a state is one of
+    #: those :attr:`coverage_samples` counts (uniform over X_free), or None when the sampler does not say.
+    #: FMT* and PRM* keep every edge between two such states within the radius of their count (the graph
+    #: the guarantees need) and shrink the neighbourhoods of the others where they crowd.
+    last_uniform: np.ndarray | None
 
     def get_params(self) -> dict:
         """The sampler's configuration, for logs."""

@@ -11,8 +11,8 @@ Example:
     >>> from planners.samplers import MixtureSampler, UniformSampler
     >>> problem = box_world_problem(([0, 0], [1, 1]), [], [0.1, 0.1], [0.9, 0.9], 0.05)
     >>> mix = MixtureSampler(UniformSampler(problem, rng=1), UniformSampler(problem, rng=2), lam=0.5)
-    >>> mix.sample(101).shape, mix.last_counts
-    ((101, 2), (50, 51))
+    >>> mix.sample(101).shape, mix.last_counts, int(mix.last_uniform.sum())   # which states are uniform
+    ((101, 2), (50, 51), 51)
 """
 
 from __future__ import annotations
@@ -112,14 +112,20 @@ class MixtureSampler(Sampler):
             raise InvalidInput("sampler output", f"{k} + {n - k} states", f"{first.shape[0]} + {rest.shape[0]}")
         out = np.concatenate([first, rest])
         flag = np.concatenate([np.ones(k, bool), np.zeros(n - k, bool)])
+        aux = getattr(self.auxiliary, "last_uniform", None) if n - k else np.zeros(0, bool)
+        uniform = None
+        if aux is not None and np.shape(aux) == (n - k,):
+            uniform = np.concatenate([np.zeros(k, bool), np.asarray(aux, dtype=bool)])
         if self.shuffle:
             order = self.rng.permutation(n)
             out, flag = out[order], flag[order]
+            uniform = None if uniform is None else uniform[order]
         self.calls += 1
         self.drawn += n
         self.accepted += n
         self.last_counts = (k, n - k)
         self.last_from_primary = flag
+        self.last_uniform = uniform if self.coverage_samples is not None else None
         return out
 
     def _part(self, sampler, k: int) -> np.ndarray:

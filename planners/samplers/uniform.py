@@ -42,6 +42,7 @@ class UniformSampler(Sampler):
         self.drawn += drawn
         self.accepted += valid
         self.returned += int(n)
+        self.last_uniform = np.ones(int(n), dtype=bool)
         return states.reshape(-1, self.dim)
 
     @property

@@ -51,7 +51,14 @@ def test_radii_used_by_solve_are_unchanged(name, expected):
         seen.append(float(radius))
         return build(states, radius)
 
+    build_local = problem.connection.neighbor_graph_local
+
+    def recording_local(states, radii, core, core_radius):  # density-adapted graphs: the radius is the core's
+        seen.append(float(core_radius))
+        return build_local(states, radii, core, core_radius)
+
     problem.connection.neighbor_graph = recording
+    problem.connection.neighbor_graph_local = recording_local
     sampler = None
     if mixture:
         sampler = MixtureSampler(UniformSampler(problem, rng=1), UniformSampler(problem, rng=2), lam=0.75, rng=0)
