@@ -57,21 +57,29 @@ class PRMStar(Planner):
         batch: samples per batch in anytime mode (None: one batch of ``n_samples``;
             with only a ``time_limit``, 100 then doubling the roadmap every round).
         goal_samples: states from the goal region added to the samples.
+        local_radius: adapt neighbourhoods to density where the sampler's non-uniform states crowd, as
+            :class:`~planners.fmt.FMTStar` does ("auto": for connection models that are not straight
+            lines). The roadmap keeps every edge between uniform states (and the start and goal
+            states) within the radius, so it contains the uniform samples' PRM* roadmap and its
+            shortest path is never costlier than that roadmap's.
         max_memory: memory limit of a solve (see :class:`~planners.base.Planner`).
     """
 
     name = "prm"
-    _param_names = ("eta", "radius", "neighbors", "batch", "seed", "goal_samples")
+    _param_names = ("eta", "radius", "neighbors", "batch", "seed", "goal_samples", "local_radius")
 
     def __init__(self, problem: PlanningProblem, sampler: Sampler | None = None, *, seed: RngLike = 0, eta: float = 0.1,
                  radius: float | None = None, neighbors: str = "radius", batch: int | None = None,
-                 goal_samples: int = 1, max_memory=None):
+                 goal_samples: int = 1, local_radius="auto", max_memory=None):
         self.eta = positive(eta, "eta", allow_zero=True)
         self.radius = None if radius is None else positive(radius, "radius")
         if neighbors not in ("radius", "knn"):
             raise InvalidInput("neighbors", "'radius' or 'knn'", neighbors)
         self.neighbors = neighbors
         self.batch = None if batch is None else positive_int(batch, "batch")
+        if local_radius not in ("auto", True, False):
+            raise InvalidInput("local_radius", "'auto', True or False", local_radius)
+        self.local_radius = local_radius
         super().__init__(problem, sampler, seed=seed, goal_samples=goal_samples, max_memory=max_memory)
 
     @staticmethod
@@ -123,6 +131,7 @@ class PRMStar(Planner):
         fixed = problem.start[None]
         goal_states = self._goal_states()
         samples = np.zeros((0, problem.dim))
+        uniform = np.ones(1 + goal_states.shape[0], dtype=bool)  # the start and goal states, then each sample
         checked: dict[str, np.ndarray] = {"keys": np.zeros(0, dtype=np.int64), "ok": np.zeros(0, dtype=bool)}
         best_cost, best_path, trace = np.inf, None, []
         stopped_by_time = False
@@ -139,8 +148,9 @@ class PRMStar(Planner):
             try:
                 with deadline(budget):  # sampling, the roadmap and its edge checks stop at the time limit
                     samples = np.concatenate([samples, draw_samples(self.sampler, k, problem.dim)])
+                    uniform = np.concatenate([uniform, self._last_uniform(k)])
                     states = np.concatenate([fixed, goal_states, samples])
-                    cost, path = self._search(states, checked, samples.shape[0])
+                    cost, path = self._search(states, checked, samples.shape[0], uniform)
             except BudgetStop:  # this batch's roadmap is unfinished: keep the best path of the earlier ones
                 stopped_by_time = True
                 break
@@ -163,15 +173,18 @@ class PRMStar(Planner):
         self.last_result = result
         return result
 
-    def _search(self, states: np.ndarray, checked: dict, n_sampled: int) -> tuple[float, np.ndarray | None]:
-        """Build the roadmap over ``states`` (start first), check new edges, run Dijkstra."""
+    def _search(self, states: np.ndarray, checked: dict, n_sampled: int, core: np.ndarray) -> tuple[float, np.ndarray | None]:
+        """Build the roadmap over ``states`` (start first; ``core`` marks the uniform and fixed ones), check new
+        edges, run Dijkstra."""
         problem, conn = self.problem, self.problem.connection
         n = states.shape[0]
         if self.neighbors == "knn":
             graph = conn.neighbor_graph_knn(states, knn_count(n, problem.dim, self.eta))
         else:
-            r = self.radius or self.connection_radius(self._radius_count(n, n_sampled), self._free_measure())
-            graph = conn.neighbor_graph(states, r)
+            n_radius = self._radius_count(n, n_sampled)
+            r = self.radius or self.connection_radius(n_radius, self._free_measure())
+            local = self.local_radius is True or (self.local_radius == "auto" and not conn.straight)
+            graph = self._radius_graph(states, core, r, n_radius, local)
         src, dst = graph.sources(), graph.indices
         # node ids are stable across batches (start, goal states, then samples in draw order),
         # so an edge key identifies the same edge in every batch; reuse earlier checks

@@ -19,6 +19,7 @@ from planners.core.density import crowding_ratios, local_radii
 from planners.core.double_integrator import DoubleIntegrator
 from planners.errors import InvalidInput
 from planners.fmt import FMTStar
+from planners.prm import PRMStar
 from planners.samplers import HybridSampler, MixtureSampler, UniformSampler
 from planners.samplers.base import Sampler, rejection_fill
 
@@ -139,9 +140,32 @@ def test_samplers_say_which_states_are_uniform():
     assert mix.last_uniform is None
 
 
-def _crowded_fmt(problem, local_radius=True, seed=3):
+def _crowded_fmt(problem, local_radius=True, seed=3, cls=FMTStar, **kwargs):
     sampler = MixtureSampler.with_uniform(Crowd(problem, rng=0), problem, lam=0.5, seed=0)
-    return FMTStar(problem, sampler, seed=seed, local_radius=local_radius)
+    return cls(problem, sampler, seed=seed, local_radius=local_radius, **kwargs)
+
+
+@pytest.mark.parametrize("batch", [None, 100])
+def test_prm_roadmap_contains_the_uniform_roadmap(batch):
+    problem = double_integrator_problem()
+    result = _crowded_fmt(problem, cls=PRMStar, batch=batch).solve(n_samples=200)
+    check_result(problem, result)
+    states, graph = result.info["nodes"], result.info["graph"]
+    mix = _crowded_fmt(problem).sampler
+    mix.reset(3)  # the planner's draws again, to read which states were uniform
+    masks = []
+    for k in [100, 100] if batch else [200]:
+        mix.sample(k)
+        masks.append(mix.last_uniform)
+    core = np.concatenate([[True, True], *masks])   # the start and goal center come first in PRM*'s roadmap
+    planner = PRMStar(problem)
+    radius = planner.connection_radius(int(core.sum()), mix.free_fraction * problem.space.measure)
+    got = graph_edges(graph)
+    full = graph_edges(problem.connection.neighbor_graph(states, radius))
+    assert all(e in got for e in full if core[e[0]] and core[e[1]])
+    assert len(got) < len(full)
+    plain = _crowded_fmt(problem, False, cls=PRMStar, batch=batch).solve(n_samples=200)
+    assert plain.success and result.cost <= 1.05 * plain.cost
 
 
 @pytest.mark.parametrize("name", list(CASES))
@@ -186,10 +210,12 @@ def test_local_radius_is_validated():
 
 
 def _conformance_cases():
-    for name, (make, _) in CASES.items():
-        problem, n = make(), (300 if name == "line" else 150)
-        for check_name, check in planner_checks(functools.partial(_crowded_fmt, local_radius=True), problem, n):
-            yield pytest.param(check, id=f"{name}-{check_name}")
+    for planner, cls in (("fmt", FMTStar), ("prm", PRMStar)):
+        for name, (make, _) in CASES.items():
+            problem, n = make(), (300 if name == "line" else 150)
+            for check_name, check in planner_checks(functools.partial(_crowded_fmt, local_radius=True, cls=cls),
+                                                    problem, n):
+                yield pytest.param(check, id=f"{planner}-{name}-{check_name}")
 
 
 @pytest.mark.parametrize("check", list(_conformance_cases()))
