@@ -35,6 +35,8 @@ import math
 import numpy as np
 from scipy.spatial import cKDTree
 
+from planners.core import budget
+
 __all__ = ["COUNT_GRID", "CROWD_EXPONENT", "DENSITY_K", "LEVEL_MEASURE", "MAX_LEVELS", "crowding_ratios", "local_radii"]
 
 #: Neighbours of the k-NN density estimate (the log-ratio's spread is about √(2/k)).
@@ -43,6 +45,8 @@ DENSITY_K = 64
 #: excess says (learned states crowd along thin tubes, so a k-NN ratio overstates the excess a whole
 #: cost ball sees).
 CROWD_EXPONENT = 0.75
+#: States per k-NN query piece (the planner's deadline is polled between pieces).
+QUERY_ROWS = 8192
 #: Local counts are rounded down to powers of this factor times ``n_core`` before the formula runs.
 COUNT_GRID = 1.1
 #: Successive radius levels differ by this factor in cost-ball measure (so by LEVEL_MEASURE^(1/D) in radius).
@@ -75,8 +79,13 @@ def crowding_ratios(states, core, low, extent, k: int = DENSITY_K) -> np.ndarray
     if kk < 1 or n_core == n:
         return ratio
     other = z[~core]
-    d_all = cKDTree(z).query(other, k=kk + 1)[0][:, kk]            # column 0 is the state itself
-    d_core = cKDTree(z[core]).query(other, k=kk)[0].reshape(other.shape[0], kk)[:, kk - 1]
+    tree_all, tree_core = cKDTree(z), cKDTree(z[core])
+    d_all, d_core = np.empty(other.shape[0]), np.empty(other.shape[0])
+    for lo in range(0, other.shape[0], QUERY_ROWS):  # in pieces, the planner's deadline read between them
+        budget.poll()
+        rows = other[lo:lo + QUERY_ROWS]
+        d_all[lo:lo + QUERY_ROWS] = tree_all.query(rows, k=kk + 1)[0][:, kk]    # column 0 is the state itself
+        d_core[lo:lo + QUERY_ROWS] = tree_core.query(rows, k=kk)[0].reshape(rows.shape[0], kk)[:, kk - 1]
     with np.errstate(divide="ignore", invalid="ignore"):
         r = (d_core / d_all) ** d
     ratio[~core] = np.where(np.isfinite(r), np.maximum(r, 1.0), np.inf)

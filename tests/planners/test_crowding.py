@@ -221,3 +221,12 @@ def _conformance_cases():
 @pytest.mark.parametrize("check", list(_conformance_cases()))
 def test_fmt_with_local_radius_conforms(check):
     check()
+
+
+def test_time_limit_stops_the_density_estimate_and_local_graph():
+    problem = double_integrator_problem()
+    planner = _crowded_fmt(problem, max_memory="16G")
+    planner.warm_up()
+    result = planner.solve(n_samples=40_000, time_limit=0.3)
+    assert result.time_s <= 0.3 + 0.5, result.time_s
+    check_result(problem, result)
