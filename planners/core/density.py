@@ -3,19 +3,23 @@
 A λ-mixture puts (1 − λ)N uniform states ("core" states) and λN learned ones
 in the planner's graph; the radius formulas count the core only, so where the
 learned states crowd, a node's cost ball holds many times the neighbours the
-formula meant. :func:`crowding_ratios` measures that excess per node as the
-ratio of the density of all states to the density of the core states around
-it, from the distances to the ``k``-th nearest neighbour among each:
+formula meant. :func:`crowding_ratios` measures that excess at each non-core
+state as the ratio of the density of all states to that of the core states
+around it, from the distances to the ``k``-th nearest neighbour among each:
 
-    ratio_i = (d_k^core(i) / d_k^all(i))^d      (>= 1; exactly 1 where no extra state is near)
+    ratio_i = max(1, (d_k^core(i) / d_k^all(i))^d)      (core states: 1)
 
 (the k-NN density estimate ρ ≈ k / (ζ_d d_k^d), its constants cancel in the
 ratio). :func:`local_radii` turns it into a radius per node: the planner's own
-formula evaluated at the count ``n_core · ratio_i`` (the sample count that,
-spread uniformly, would give node i's local density), rounded *up* to a grid
-of a few levels and never above the core radius. Planners then keep every
-core-core edge within the core radius, which is the graph the guarantees need
-(see :meth:`planners.core.connection.ConnectionModel.neighbor_graph_local`).
+formula at the count ``n_core · ratio_i^0.75`` (the sample count that, spread
+uniformly, would give about node i's local density; the exponent shrinks radii
+less than the k-NN scale suggests, since learned states crowd along thin tubes
+a cost ball only partly covers), rounded *up* to a few levels and never above
+the core radius. Planners then keep every core-core edge within the core
+radius, which is the graph the guarantees need, and every other edge within
+both its ends' radii
+(:meth:`planners.core.connection.ConnectionModel.neighbor_graph_local`). Any
+radii would keep the guarantees; these only decide speed and cost.
 
 Example:
     >>> import numpy as np
@@ -24,7 +28,7 @@ Example:
     >>> core = rng.random((400, 2))                                   # uniform over the unit square
     >>> crowd = 0.5 + 0.02 * rng.standard_normal((400, 2))            # a tight cluster in the middle
     >>> ratio = crowding_ratios(np.vstack([core, crowd]), np.arange(800) < 400, np.zeros(2), np.ones(2))
-    >>> bool(np.median(ratio[400:]) > 20), bool(np.median(ratio[:400]) == 1.0)
+    >>> bool(np.median(ratio[400:]) > 20), bool((ratio[:400] == 1.0).all())   # the cluster; the core
     (True, True)
 """
 
