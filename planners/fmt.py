@@ -80,10 +80,11 @@ class FMTStar(Planner):
             *local* radii: the radius formula at the local density of all states
             (:mod:`planners.core.density`). Where learned states crowd this cuts their hundreds of
             neighbours; elsewhere, and for samplers that do not say, the graph is unchanged. True,
-            False, or "auto" (default): True for connection models that are not straight lines (the
-            double integrator, whose exact 2PBVP neighbour queries dominate the time), False for
+            False, or "auto" (default): the connection model's ``local_radius_auto`` — True for the
+            double integrator (whose exact 2PBVP neighbour queries dominate the time), False for
             straight lines (whose KD-tree radius query is cheaper than the density estimate; see
-            benchmarks/RESULTS.md §9).
+            benchmarks/RESULTS.md §10) and for the double integrator with joints (the spacecraft,
+            where it cost the learned samples their advantage; see its docstring).
         max_memory: memory limit of a solve (see :class:`~planners.base.Planner`).
     """
 
@@ -174,7 +175,7 @@ class FMTStar(Planner):
                     n_radius = self._radius_count(n, samples.shape[0])
                     used_radius = self.radius or self.connection_radius(n_radius, self._free_measure())
                     core = np.concatenate([[True], uniform, np.ones(goal_states.shape[0], dtype=bool)])
-                    local = self.local_radius is True or (self.local_radius == "auto" and not conn.straight)
+                    local = self.local_radius is True or (self.local_radius == "auto" and conn.local_radius_auto)
                     fwd = self._radius_graph(states, core, used_radius, n_radius, local)
                 split["neighbors_s"] = time.perf_counter() - t
                 poll()

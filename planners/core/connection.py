@@ -72,6 +72,12 @@ class ConnectionModel(ABC):
         """The ``k`` cheapest outgoing connections of every state (optional for a model)."""
         raise NotImplementedError(f"{type(self).__name__} has no k-nearest neighbour queries")
 
+    @property
+    def local_radius_auto(self) -> bool:
+        """Whether the planners' ``local_radius="auto"`` adapts neighbourhoods to density for this model
+        (default: for every model that is not a straight line; see :meth:`neighbor_graph_local`)."""
+        return not self.straight
+
     def neighbor_graph_local(self, states, radii, core, core_radius: float) -> NeighborGraph:
         """Neighbourhoods that adapt to density, around a core graph that is kept whole.
 

@@ -107,6 +107,17 @@ class DoubleIntegratorWithJoints(ConnectionModel):
             raise InvalidInput("levers", f"{self.joints} finite numbers >= 0", levers)
         self.levers = lev
 
+    @property
+    def local_radius_auto(self) -> bool:
+        r"""False: density-adapted neighbourhoods (the planners' ``local_radius``) are off by default here.
+
+        Measured on the spacecraft (FMT\*, ``learned:0.9``, N = 1000, held-out seeds 100000–100003): they cut
+        the solve time by a third but raised the cost by 16–18 % on two of the four problems (7.50 -> 8.73,
+        6.18 -> 7.32), where the learned samples' cheaper goal states are reached only through the edges
+        they drop. ``local_radius=True`` still uses them (the hooks below make them exact and fast).
+        """
+        return False
+
     def get_params(self) -> dict:
         """The constructor's arguments (loggable configuration)."""
         return {"k": self.k, "joints": self.joints, "joint_weight": self.joint_weight,
@@ -216,28 +227,42 @@ class DoubleIntegratorWithJoints(ConnectionModel):
             yield (first, last, *self._discretize_points(a[sl], b[sl], T[sl], c0[sl], c1[sl], steps[sl]))
 
     # ------------------------------------------------------ neighbour graph
-    def _edges(self, states, radius: float):
-        """Directed edges (src, dst, cost) with J <= radius, exactly (pre-filters: module docstring)."""
-        k, rho, w = self.k, float(radius), self.joint_weight
+    def _local_embedding(self, states, rho: float):
+        """The scaled embedding ``z = (z_body, θ·w/ρ)`` and its query radius: pairs with J <= rho either way lie
+        within it (module docstring)."""
+        k, w = self.k, self.joint_weight
         n = 2 * k
         sw = self.body._sqrt_w
         wp, wv = states[:, :k] * sw, states[:, k:n] * sw
         p_bound = rho * float(np.sqrt(np.max(np.einsum("ij,ij->i", wv, wv)))) + 3.0 * rho * rho / 32.0
         alpha = min(1.0, float(np.linalg.norm(wp.max(axis=0) - wp.min(axis=0))) / p_bound)
         z = np.hstack([wp / p_bound, wv / (rho / 2.0), states[:, n:] * (w / rho)])
+        return z, math.sqrt(2.0 + alpha * alpha) * (1 + _SLACK)
+
+    def _local_costs(self, states, i, j, rho: float):
+        """Cost (1) of ``i[e] -> j[e]`` and ``j[e] -> i[e]``, inf where above ``rho`` (the pre-filters first)."""
         states = c_array(states)
-        joints = states[:, n:]
+        n = 2 * self.k
+        arm = self.joint_weight * np.abs(states[i, n:] - states[j, n:]).sum(axis=1)
+        fwd, rev = np.full(i.size, np.inf), np.full(i.size, np.inf)
+        near = np.flatnonzero(arm <= rho * (1 + _SLACK))
+        if near.size:
+            # pair_costs reads each row's first 2k entries: the body
+            f, r = pair_costs(states, i[near], j[near], self.body._sqrt_w, rho)
+            fwd[near], rev[near] = f + arm[near], r + arm[near]
+        return np.where(fwd <= rho, fwd, np.inf), np.where(rev <= rho, rev, np.inf)
+
+    def _edges(self, states, radius: float):
+        """Directed edges (src, dst, cost) with J <= radius, exactly (pre-filters: module docstring)."""
+        rho = float(radius)
+        z, query = self._local_embedding(states, rho)
+        states = c_array(states)
         src, dst, cost = [np.zeros(0, dtype=np.int64)], [np.zeros(0, dtype=np.int64)], [np.zeros(0)]
-        query = math.sqrt(2.0 + alpha * alpha) * (1 + _SLACK)
         stoppable = budget.active() and states.shape[0] > BLOCKED_GRAPH_STATES
         for i, j in (pairs_in_blocks(z, query) if stoppable else _candidate_blocks(z, query)):
             budget.poll()
-            arm = w * np.abs(joints[i] - joints[j]).sum(axis=1)
-            near = arm <= rho * (1 + _SLACK)
-            i, j, arm = i[near], j[near], arm[near]
-            fwd, rev = pair_costs(states, i, j, sw, rho)   # reads each row's first 2k entries: the body
-            fwd, rev = fwd + arm, rev + arm
-            kf, kr = fwd <= rho, rev <= rho
+            fwd, rev = self._local_costs(states, i, j, rho)
+            kf, kr = np.isfinite(fwd), np.isfinite(rev)
             src += [i[kf], j[kr]]
             dst += [j[kf], i[kr]]
             cost += [fwd[kf], rev[kr]]

@@ -107,3 +107,24 @@ def test_bad_parameters_name_the_field(kwargs, field):
     with pytest.raises(InvalidInput) as err:
         DoubleIntegratorWithJoints(**args)
     assert err.value.field == field
+
+
+def test_local_graph_is_the_brute_force_rule():
+    """The density-adapted graph's hooks (``local_radius``): core pairs within the core radius all kept, the rest
+    within both ends' radii, exactly as brute force says."""
+    model = DoubleIntegratorWithJoints(3, 6, levers=LEVERS)
+    x = states(260, 8)
+    rng = np.random.default_rng(9)
+    core = rng.random(len(x)) < 0.5
+    core_radius = model.percentile_radius(x, q=4.0, rng=0)
+    radii = np.where(core, core_radius, core_radius * rng.choice([0.6, 0.8, 1.0], len(x)))
+    graph = model.neighbor_graph_local(x, radii, core, core_radius)
+    got = {(s, int(t)): c for s in range(len(x))
+           for t, c in zip(graph.indices[graph.indptr[s]:graph.indptr[s + 1]],
+                           graph.costs[graph.indptr[s]:graph.indptr[s + 1]])}
+    i, j = np.nonzero(~np.eye(len(x), dtype=bool))
+    c = model.costs(x[i], x[j])
+    keep = np.where(core[i] & core[j], c <= core_radius, c <= np.minimum(radii[i], radii[j]))
+    want = {(int(s), int(t)): cc for s, t, cc in zip(i[keep], j[keep], c[keep])}
+    assert set(got) == set(want) and len(want) > 0
+    assert all(np.isclose(got[e], want[e], rtol=1e-12) for e in want)
