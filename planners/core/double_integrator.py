@@ -44,9 +44,9 @@ from scipy.spatial import cKDTree
 from planners.core import _di_kernel, budget
 from planners.core._di_kernel import SLACK as _SLACK
 from planners.core._di_kernel import cost_at, pair_costs, solve, unit_ball_volume_di
-from planners.core.connection import BLOCKED_GRAPH_STATES, ConnectionModel, _pieces, pairs_in_blocks, unit_ball_volume
-from planners.core.graph import NeighborGraph
-from planners.core.validation import RngLike, as_generator, as_states, c_array, positive, positive_int
+from planners.core.connection import BLOCKED_GRAPH_STATES, pairs_in_blocks, unit_ball_volume
+from planners.core.kinodynamic import KinodynamicModel
+from planners.core.validation import c_array, positive, positive_int
 from planners.errors import InvalidInput
 
 __all__ = ["DoubleIntegrator", "reverse_states"]
@@ -93,7 +93,7 @@ def _candidate_blocks(z, radius: float):
             yield np.ascontiguousarray(i[keep]), np.ascontiguousarray(j[keep])
 
 
-class DoubleIntegrator(ConnectionModel):
+class DoubleIntegrator(KinodynamicModel):
     """Double integrator ``p̈ = u`` with cost ``T + ∫ uᵀRu dt``, free final time, exact.
 
     States are ``(p, v)``, shape (2k,): positions first, then velocities. Costs
@@ -148,13 +148,6 @@ class DoubleIntegrator(ConnectionModel):
         return f"DoubleIntegrator(k={self.k}, weights={self.weights.tolist()})"
 
     # ---------------------------------------------------------------- costs
-    def _pairs(self, a, b):
-        a = as_states(a, self.dim, "a")
-        b = as_states(b, self.dim, "b")
-        if a.shape != b.shape:
-            raise InvalidInput("b", f"an array of the same shape as a {a.shape}", f"shape {b.shape}")
-        return a, b
-
     @staticmethod
     def _times(T, m: int) -> np.ndarray:
         try:
@@ -268,28 +261,7 @@ class DoubleIntegrator(ConnectionModel):
             points: shape (P, 2k), all edges' states concatenated in order.
             edge: shape (P,), the edge index each point belongs to.
         """
-        a, b = self._pairs(a, b)
-        if a.shape[0] == 0:
-            return np.zeros((0, self.dim)), np.zeros(0, dtype=np.int64)
-        plan = self._discretize_plan(a, b, resolution)
-        return self._discretize_points(a, b, *plan)
-
-    def discretize_counts(self, a, b, resolution: float) -> np.ndarray:
-        a, b = self._pairs(a, b)
-        if a.shape[0] == 0:
-            return np.zeros(0, dtype=np.int64)
-        return self._discretize_plan(a, b, resolution)[3] + 1
-
-    def discretize_chunks(self, a, b, resolution: float, max_points: int):
-        """:meth:`discretize` in pieces of about ``max_points`` states, each trajectory solved once."""
-        a, b = self._pairs(a, b)
-        if a.shape[0] == 0:
-            yield 0, 0, np.zeros((0, self.dim)), np.zeros(0, dtype=np.int64)
-            return
-        T, c0, c1, steps = self._discretize_plan(a, b, resolution)
-        for first, last in _pieces(steps + 1, a.shape[0], max_points, self.dim, resolution):
-            sl = slice(first, last)
-            yield (first, last, *self._discretize_points(a[sl], b[sl], T[sl], c0[sl], c1[sl], steps[sl]))
+        return super().discretize(a, b, resolution)
 
     def _discretize_plan(self, a, b, resolution: float):
         """Optimal times, control coefficients and time steps of each trajectory (see :meth:`discretize`)."""
@@ -400,50 +372,6 @@ class DoubleIntegrator(ConnectionModel):
         fwd, rev = pair_costs(c_array(states), i, j, self._sqrt_w, rho)
         return np.where(fwd <= rho, fwd, np.inf), np.where(rev <= rho, rev, np.inf)
 
-    def neighbor_graph(self, states, radius: float) -> NeighborGraph:
-        """Every directed edge ``i -> j`` (i != j) with ``J*(states[i], states[j]) <= radius``.
-
-        Candidate pairs come from a KD-tree on a scaled embedding whose query is
-        provably conservative (see :meth:`_edges`); exact costs are
-        then computed in one batch on the candidates.
-
-        Args:
-            states: shape (n, 2k).
-            radius: cost radius (> 0).
-        """
-        states = as_states(states, self.dim, "states")
-        radius = positive(radius, "radius")
-        n = states.shape[0]
-        if n < 2:
-            return NeighborGraph(n, np.zeros(n + 1, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0))
-        src, dst, c = self._edges(states, radius)
-        return NeighborGraph.from_edges(n, src, dst, c)
-
-    def neighbor_graph_knn(self, states, k: int) -> NeighborGraph:
-        """The ``k`` cheapest outgoing connections of every state (ties broken by index).
-
-        Grows a cost radius (from the pairwise-cost percentile that gives about
-        ``2k`` neighbours) until every state has ``k`` out-edges within it.
-        """
-        states = as_states(states, self.dim, "states")
-        n = states.shape[0]
-        k = min(positive_int(k, "k"), n - 1)
-        if k < 1:
-            return NeighborGraph(n, np.zeros(n + 1, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0))
-        q = min(100.0, 100.0 * 2.0 * k / (n - 1))
-        radius = max(self.percentile_radius(states, q=q, rng=0, max_pairs=20_000), 1e-12)
-        while True:
-            src, dst, c = self._edges(states, radius)
-            if np.all(np.bincount(src, minlength=n) >= k):
-                break
-            radius *= 1.5
-        order = np.lexsort((dst, c, src))
-        src, dst, c = src[order], dst[order], c[order]
-        start = np.searchsorted(src, np.arange(n))
-        rank = np.arange(src.size) - start[src]
-        keep = rank < k
-        return NeighborGraph.from_edges(n, src[keep], dst[keep], c[keep])
-
     # ------------------------------------------------------ cost-ball measures
     @property
     def ball_dim(self) -> int:
@@ -485,26 +413,3 @@ class DoubleIntegrator(ConnectionModel):
         super().warm_up()
         _di_kernel.warm_up()
         self.unit_ball_measure()
-
-    def percentile_radius(self, states, q: float = 5.0, rng: RngLike = None, max_pairs: int = 200_000) -> float:
-        """The ``q``-th percentile of the pairwise costs J*(x_i, x_j), i != j (data-driven radius).
-
-        Uses every ordered pair when there are at most ``max_pairs`` of them,
-        otherwise ``max_pairs`` pairs drawn uniformly (with replacement) by ``rng``.
-        """
-        states = as_states(states, self.dim, "states")
-        n = states.shape[0]
-        if n < 2:
-            raise InvalidInput("states", "at least 2 states", f"shape {states.shape}")
-        q = float(q)
-        if not 0.0 <= q <= 100.0:
-            raise InvalidInput("q", "a percentile in [0, 100]", q)
-        max_pairs = positive_int(max_pairs, "max_pairs")
-        if n * (n - 1) <= max_pairs:
-            i, j = np.nonzero(~np.eye(n, dtype=bool))
-        else:
-            gen = as_generator(rng)
-            i = gen.integers(0, n, max_pairs)
-            j = gen.integers(0, n - 1, max_pairs)
-            j = j + (j >= i)
-        return float(np.percentile(solve(states[i], states[j], self._sqrt_w)[0], q))

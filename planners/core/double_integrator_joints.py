@@ -65,16 +65,16 @@ import numpy as np
 from planners.core import budget
 from planners.core._di_kernel import SLACK as _SLACK
 from planners.core._di_kernel import pair_costs
-from planners.core.connection import BLOCKED_GRAPH_STATES, ConnectionModel, _pieces, pairs_in_blocks
+from planners.core.connection import BLOCKED_GRAPH_STATES, pairs_in_blocks
 from planners.core.double_integrator import DoubleIntegrator, _candidate_blocks
-from planners.core.graph import NeighborGraph
-from planners.core.validation import RngLike, as_generator, as_states, c_array, positive, positive_int
+from planners.core.kinodynamic import KinodynamicModel
+from planners.core.validation import c_array, positive, positive_int
 from planners.errors import InvalidInput
 
 __all__ = ["DoubleIntegratorWithJoints"]
 
 
-class DoubleIntegratorWithJoints(ConnectionModel):
+class DoubleIntegratorWithJoints(KinodynamicModel):
     """Double-integrator body (k axes) with ``joints`` kinematic joints; cost (1) of the module docstring.
 
     Args:
@@ -86,8 +86,6 @@ class DoubleIntegratorWithJoints(ConnectionModel):
         body_weights: the body's control weights ``R`` (as :class:`DoubleIntegrator`'s ``weights``).
     """
 
-    symmetric = False
-    straight = False
     #: FMT*'s default η: its cost balls grow as r^(3k+m) (r^15 for the spacecraft), where the radius formula at
     #: η = 0.5 links about 30 % of all states at n = 2000 (576 neighbours each, measured); η = 0.1 links about
     #: 3 %, near the authors' 5th-percentile kinodynamic radius, at the same solutions on the problems measured
@@ -128,13 +126,6 @@ class DoubleIntegratorWithJoints(ConnectionModel):
                 f"levers={self.levers.tolist()})")
 
     # ---------------------------------------------------------------- costs
-    def _pairs(self, a, b):
-        a = as_states(a, self.dim, "a")
-        b = as_states(b, self.dim, "b")
-        if a.shape != b.shape:
-            raise InvalidInput("b", f"an array of the same shape as a {a.shape}", f"shape {b.shape}")
-        return a, b
-
     def _split(self, x):
         n = 2 * self.k
         return np.ascontiguousarray(x[:, :n]), x[:, n:]
@@ -201,31 +192,6 @@ class DoubleIntegratorWithJoints(ConnectionModel):
         pts[last] = b[edge[last]]
         return pts, edge
 
-    def discretize(self, a, b, resolution: float) -> tuple[np.ndarray, np.ndarray]:
-        """States along each connection, uniform in time, ends included; no point of the robot moves farther
-        than ``resolution`` between consecutive states (module docstring)."""
-        a, b = self._pairs(a, b)
-        if a.shape[0] == 0:
-            return np.zeros((0, self.dim)), np.zeros(0, dtype=np.int64)
-        return self._discretize_points(a, b, *self._discretize_plan(a, b, resolution))
-
-    def discretize_counts(self, a, b, resolution: float) -> np.ndarray:
-        a, b = self._pairs(a, b)
-        if a.shape[0] == 0:
-            return np.zeros(0, dtype=np.int64)
-        return self._discretize_plan(a, b, resolution)[3] + 1
-
-    def discretize_chunks(self, a, b, resolution: float, max_points: int):
-        """:meth:`discretize` in pieces of about ``max_points`` states, each trajectory solved once."""
-        a, b = self._pairs(a, b)
-        if a.shape[0] == 0:
-            yield 0, 0, np.zeros((0, self.dim)), np.zeros(0, dtype=np.int64)
-            return
-        T, c0, c1, steps = self._discretize_plan(a, b, resolution)
-        for first, last in _pieces(steps + 1, a.shape[0], max_points, self.dim, resolution):
-            sl = slice(first, last)
-            yield (first, last, *self._discretize_points(a[sl], b[sl], T[sl], c0[sl], c1[sl], steps[sl]))
-
     # ------------------------------------------------------ neighbour graph
     def _local_embedding(self, states, rho: float):
         """The scaled embedding ``z = (z_body, θ·w/ρ)`` and its query radius: pairs with J <= rho either way lie
@@ -267,52 +233,6 @@ class DoubleIntegratorWithJoints(ConnectionModel):
             dst += [j[kf], i[kr]]
             cost += [fwd[kf], rev[kr]]
         return np.concatenate(src), np.concatenate(dst), np.concatenate(cost)
-
-    def neighbor_graph(self, states, radius: float) -> NeighborGraph:
-        """Every directed edge ``i -> j`` (i != j) with ``J(states[i], states[j]) <= radius``, exactly."""
-        states = as_states(states, self.dim, "states")
-        radius = positive(radius, "radius")
-        n = states.shape[0]
-        if n < 2:
-            return NeighborGraph(n, np.zeros(n + 1, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0))
-        return NeighborGraph.from_edges(n, *self._edges(states, radius))
-
-    def neighbor_graph_knn(self, states, k: int) -> NeighborGraph:
-        """The ``k`` cheapest outgoing connections of every state (ties broken by index), by a growing radius."""
-        states = as_states(states, self.dim, "states")
-        n = states.shape[0]
-        k = min(positive_int(k, "k"), n - 1)
-        if k < 1:
-            return NeighborGraph(n, np.zeros(n + 1, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0))
-        q = min(100.0, 100.0 * 2.0 * k / (n - 1))
-        radius = max(self.percentile_radius(states, q=q, rng=0, max_pairs=20_000), 1e-12)
-        while True:
-            src, dst, c = self._edges(states, radius)
-            if np.all(np.bincount(src, minlength=n) >= k):
-                break
-            radius *= 1.5
-        order = np.lexsort((dst, c, src))
-        src, dst, c = src[order], dst[order], c[order]
-        rank = np.arange(src.size) - np.searchsorted(src, np.arange(n))[src]
-        keep = rank < k
-        return NeighborGraph.from_edges(n, src[keep], dst[keep], c[keep])
-
-    def percentile_radius(self, states, q: float = 5.0, rng: RngLike = None, max_pairs: int = 200_000) -> float:
-        """The ``q``-th percentile of the pairwise costs (1), i != j (all pairs, or ``max_pairs`` drawn by ``rng``)."""
-        states = as_states(states, self.dim, "states")
-        n = states.shape[0]
-        if n < 2:
-            raise InvalidInput("states", "at least 2 states", f"shape {states.shape}")
-        if not 0.0 <= float(q) <= 100.0:
-            raise InvalidInput("q", "a percentile in [0, 100]", q)
-        if n * (n - 1) <= positive_int(max_pairs, "max_pairs"):
-            i, j = np.nonzero(~np.eye(n, dtype=bool))
-        else:
-            gen = as_generator(rng)
-            i = gen.integers(0, n, max_pairs)
-            j = gen.integers(0, n - 1, max_pairs)
-            j = j + (j >= i)
-        return float(np.percentile(self.costs(states[i], states[j]), float(q)))
 
     # ------------------------------------------------------ cost-ball measures
     @property

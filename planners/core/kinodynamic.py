@@ -1,0 +1,134 @@
+"""What the kinodynamic connection models share: planned discretizations and graphs built from exact pair costs.
+
+A :class:`KinodynamicModel` solves each connection once into a *plan* — a tuple of
+per-edge arrays whose last entry is the number of time steps — and turns plans into
+states (:meth:`~KinodynamicModel._discretize_points`); it finds its neighbours with
+``_edges(states, radius)`` (exact, with the model's own pre-filters). From those,
+this base class gives :meth:`~KinodynamicModel.discretize`, its counts and pieces,
+the radius and k-nearest neighbour graphs and the percentile radius. The double
+integrator (:mod:`planners.core.double_integrator`) and the double integrator with
+kinematic joints (:mod:`planners.core.double_integrator_joints`) are the two.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from planners.core.connection import ConnectionModel, _pieces
+from planners.core.graph import NeighborGraph
+from planners.core.validation import RngLike, as_generator, as_states, positive, positive_int
+from planners.errors import InvalidInput
+
+__all__ = ["KinodynamicModel"]
+
+
+def _empty_graph(n: int) -> NeighborGraph:
+    return NeighborGraph(n, np.zeros(n + 1, dtype=np.int64), np.zeros(0, dtype=np.int64), np.zeros(0))
+
+
+class KinodynamicModel(ConnectionModel):
+    """Base of connection models with planned trajectories and exact pair-cost graphs (module docstring).
+
+    Subclasses implement ``costs``, ``_discretize_plan(a, b, resolution) -> (..., steps)``,
+    ``_discretize_points(a, b, *plan) -> (points, edge)`` and ``_edges(states, radius) -> (src, dst, cost)``.
+    """
+
+    symmetric = False
+    straight = False
+
+    def _pairs(self, a, b):
+        a = as_states(a, self.dim, "a")
+        b = as_states(b, self.dim, "b")
+        if a.shape != b.shape:
+            raise InvalidInput("b", f"an array of the same shape as a {a.shape}", f"shape {b.shape}")
+        return a, b
+
+    # ----------------------------------------------------------- discretization
+    def discretize(self, a, b, resolution: float) -> tuple[np.ndarray, np.ndarray]:
+        """States along each connection ``a[i] -> b[i]``, endpoints included (the model's plan)."""
+        a, b = self._pairs(a, b)
+        if a.shape[0] == 0:
+            return np.zeros((0, self.dim)), np.zeros(0, dtype=np.int64)
+        return self._discretize_points(a, b, *self._discretize_plan(a, b, resolution))
+
+    def discretize_counts(self, a, b, resolution: float) -> np.ndarray:
+        a, b = self._pairs(a, b)
+        if a.shape[0] == 0:
+            return np.zeros(0, dtype=np.int64)
+        return self._discretize_plan(a, b, resolution)[-1] + 1
+
+    def discretize_chunks(self, a, b, resolution: float, max_points: int):
+        """:meth:`discretize` in pieces of about ``max_points`` states, each trajectory solved once."""
+        a, b = self._pairs(a, b)
+        if a.shape[0] == 0:
+            yield 0, 0, np.zeros((0, self.dim)), np.zeros(0, dtype=np.int64)
+            return
+        plan = self._discretize_plan(a, b, resolution)
+        for first, last in _pieces(plan[-1] + 1, a.shape[0], max_points, self.dim, resolution):
+            sl = slice(first, last)
+            yield (first, last, *self._discretize_points(a[sl], b[sl], *(part[sl] for part in plan)))
+
+    # ----------------------------------------------------------- neighbour graphs
+    def neighbor_graph(self, states, radius: float) -> NeighborGraph:
+        """Every directed edge ``i -> j`` (i != j) with ``cost(states[i], states[j]) <= radius``.
+
+        Candidate pairs come from a KD-tree on a scaled embedding whose query is provably
+        conservative (the model's ``_edges``); exact costs are then computed on the candidates.
+
+        Args:
+            states: shape (n, d).
+            radius: cost radius (> 0).
+        """
+        states = as_states(states, self.dim, "states")
+        radius = positive(radius, "radius")
+        n = states.shape[0]
+        if n < 2:
+            return _empty_graph(n)
+        return NeighborGraph.from_edges(n, *self._edges(states, radius))
+
+    def neighbor_graph_knn(self, states, k: int) -> NeighborGraph:
+        """The ``k`` cheapest outgoing connections of every state (ties broken by index).
+
+        Grows a cost radius (from the pairwise-cost percentile that gives about
+        ``2k`` neighbours) until every state has ``k`` out-edges within it.
+        """
+        states = as_states(states, self.dim, "states")
+        n = states.shape[0]
+        k = min(positive_int(k, "k"), n - 1)
+        if k < 1:
+            return _empty_graph(n)
+        q = min(100.0, 100.0 * 2.0 * k / (n - 1))
+        radius = max(self.percentile_radius(states, q=q, rng=0, max_pairs=20_000), 1e-12)
+        while True:
+            src, dst, c = self._edges(states, radius)
+            if np.all(np.bincount(src, minlength=n) >= k):
+                break
+            radius *= 1.5
+        order = np.lexsort((dst, c, src))
+        src, dst, c = src[order], dst[order], c[order]
+        rank = np.arange(src.size) - np.searchsorted(src, np.arange(n))[src]
+        keep = rank < k
+        return NeighborGraph.from_edges(n, src[keep], dst[keep], c[keep])
+
+    def percentile_radius(self, states, q: float = 5.0, rng: RngLike = None, max_pairs: int = 200_000) -> float:
+        """The ``q``-th percentile of the pairwise costs, i != j (data-driven radius).
+
+        Uses every ordered pair when there are at most ``max_pairs`` of them,
+        otherwise ``max_pairs`` pairs drawn uniformly (with replacement) by ``rng``.
+        """
+        states = as_states(states, self.dim, "states")
+        n = states.shape[0]
+        if n < 2:
+            raise InvalidInput("states", "at least 2 states", f"shape {states.shape}")
+        q = float(q)
+        if not 0.0 <= q <= 100.0:
+            raise InvalidInput("q", "a percentile in [0, 100]", q)
+        max_pairs = positive_int(max_pairs, "max_pairs")
+        if n * (n - 1) <= max_pairs:
+            i, j = np.nonzero(~np.eye(n, dtype=bool))
+        else:
+            gen = as_generator(rng)
+            i = gen.integers(0, n, max_pairs)
+            j = gen.integers(0, n - 1, max_pairs)
+            j = j + (j >= i)
+        return float(np.percentile(self.costs(states[i], states[j]), q))
