@@ -39,12 +39,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.spatial import cKDTree
 
-from planners.core import _di_kernel, budget
+from planners.core import _di_kernel
 from planners.core._di_kernel import SLACK as _SLACK
 from planners.core._di_kernel import cost_at, pair_costs, solve, unit_ball_volume_di
-from planners.core.connection import BLOCKED_GRAPH_STATES, pairs_in_blocks, unit_ball_volume
+from planners.core.connection import unit_ball_volume
 from planners.core.kinodynamic import KinodynamicModel
 from planners.core.validation import c_array, positive, positive_int
 from planners.errors import InvalidInput
@@ -64,33 +63,6 @@ def reverse_states(states) -> np.ndarray:
     k = states.shape[-1] // 2
     states[..., k:] *= -1.0
     return states
-
-
-#: Largest number of candidate pairs examined in one block of ``neighbor_graph`` (bounds its memory).
-_BLOCK_PAIRS = 4_000_000
-
-
-def _candidate_blocks(z, radius: float):
-    """Unordered pairs (i < j) of rows of ``z`` within ``radius``, as index arrays, in blocks.
-
-    One ``query_pairs`` when all pairs fit in ``_BLOCK_PAIRS``; otherwise blocks
-    of rows, each a KD-tree of its own queried against the rows from its first on.
-    """
-    n = z.shape[0]
-    tree = cKDTree(z)
-    if n * (n - 1) // 2 <= _BLOCK_PAIRS:
-        pairs = tree.query_pairs(radius, output_type="ndarray")
-        if pairs.size:
-            yield np.ascontiguousarray(pairs[:, 0], dtype=np.int64), np.ascontiguousarray(pairs[:, 1], dtype=np.int64)
-        return
-    step = max(1, _BLOCK_PAIRS // n)
-    for lo in range(0, n, step):
-        rest = cKDTree(z[lo:]) if lo else tree                # partners j >= lo only
-        found = cKDTree(z[lo:lo + step]).sparse_distance_matrix(rest, radius, output_type="ndarray")
-        i, j = found["i"].astype(np.int64) + lo, found["j"].astype(np.int64) + lo
-        keep = j > i
-        if keep.any():
-            yield np.ascontiguousarray(i[keep]), np.ascontiguousarray(j[keep])
 
 
 class DoubleIntegrator(KinodynamicModel):
@@ -344,19 +316,7 @@ class DoubleIntegrator(KinodynamicModel):
         Survivors get the exact J*, and edges with J* <= ρ are kept. Pairs of
         identical states get cost 0 both ways.
         """
-        rho = float(radius)
-        z, query = self._local_embedding(states, rho)
-        states = c_array(states)
-        src, dst, cost = [np.zeros(0, dtype=np.int64)], [np.zeros(0, dtype=np.int64)], [np.zeros(0)]
-        stoppable = budget.active() and states.shape[0] > BLOCKED_GRAPH_STATES
-        for i, j in (pairs_in_blocks(z, query) if stoppable else _candidate_blocks(z, query)):
-            budget.poll()
-            fwd, rev = pair_costs(states, i, j, self._sqrt_w, rho)
-            kf, kr = fwd <= rho, rev <= rho
-            src += [i[kf], j[kr]]
-            dst += [j[kf], i[kr]]
-            cost += [fwd[kf], rev[kr]]
-        return np.concatenate(src), np.concatenate(dst), np.concatenate(cost)
+        return super()._edges(states, radius)
 
     def _local_embedding(self, states, rho: float):
         """The scaled embedding ``z`` of :meth:`_edges` (step 4) and its query radius: pairs with J* <= rho

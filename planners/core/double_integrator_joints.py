@@ -62,11 +62,9 @@ import math
 
 import numpy as np
 
-from planners.core import budget
 from planners.core._di_kernel import SLACK as _SLACK
 from planners.core._di_kernel import pair_costs
-from planners.core.connection import BLOCKED_GRAPH_STATES, pairs_in_blocks
-from planners.core.double_integrator import DoubleIntegrator, _candidate_blocks
+from planners.core.double_integrator import DoubleIntegrator
 from planners.core.kinodynamic import KinodynamicModel
 from planners.core.validation import c_array, positive, positive_int
 from planners.errors import InvalidInput
@@ -217,22 +215,6 @@ class DoubleIntegratorWithJoints(KinodynamicModel):
             f, r = pair_costs(states, i[near], j[near], self.body._sqrt_w, rho)
             fwd[near], rev[near] = f + arm[near], r + arm[near]
         return np.where(fwd <= rho, fwd, np.inf), np.where(rev <= rho, rev, np.inf)
-
-    def _edges(self, states, radius: float):
-        """Directed edges (src, dst, cost) with J <= radius, exactly (pre-filters: module docstring)."""
-        rho = float(radius)
-        z, query = self._local_embedding(states, rho)
-        states = c_array(states)
-        src, dst, cost = [np.zeros(0, dtype=np.int64)], [np.zeros(0, dtype=np.int64)], [np.zeros(0)]
-        stoppable = budget.active() and states.shape[0] > BLOCKED_GRAPH_STATES
-        for i, j in (pairs_in_blocks(z, query) if stoppable else _candidate_blocks(z, query)):
-            budget.poll()
-            fwd, rev = self._local_costs(states, i, j, rho)
-            kf, kr = np.isfinite(fwd), np.isfinite(rev)
-            src += [i[kf], j[kr]]
-            dst += [j[kf], i[kr]]
-            cost += [fwd[kf], rev[kr]]
-        return np.concatenate(src), np.concatenate(dst), np.concatenate(cost)
 
     # ------------------------------------------------------ cost-ball measures
     @property

@@ -13,13 +13,42 @@ kinematic joints (:mod:`planners.core.double_integrator_joints`) are the two.
 from __future__ import annotations
 
 import numpy as np
+from scipy.spatial import cKDTree
 
-from planners.core.connection import ConnectionModel, _pieces
+from planners.core import budget
+from planners.core.connection import BLOCKED_GRAPH_STATES, ConnectionModel, _pieces, pairs_in_blocks
 from planners.core.graph import NeighborGraph
-from planners.core.validation import RngLike, as_generator, as_states, positive, positive_int
+from planners.core.validation import RngLike, as_generator, as_states, c_array, positive, positive_int
 from planners.errors import InvalidInput
 
 __all__ = ["KinodynamicModel"]
+
+
+#: Largest number of candidate pairs examined in one block of ``neighbor_graph`` (bounds its memory).
+_BLOCK_PAIRS = 4_000_000
+
+
+def _candidate_blocks(z, radius: float):
+    """Unordered pairs (i < j) of rows of ``z`` within ``radius``, as index arrays, in blocks.
+
+    One ``query_pairs`` when all pairs fit in ``_BLOCK_PAIRS``; otherwise blocks
+    of rows, each a KD-tree of its own queried against the rows from its first on.
+    """
+    n = z.shape[0]
+    tree = cKDTree(z)
+    if n * (n - 1) // 2 <= _BLOCK_PAIRS:
+        pairs = tree.query_pairs(radius, output_type="ndarray")
+        if pairs.size:
+            yield np.ascontiguousarray(pairs[:, 0], dtype=np.int64), np.ascontiguousarray(pairs[:, 1], dtype=np.int64)
+        return
+    step = max(1, _BLOCK_PAIRS // n)
+    for lo in range(0, n, step):
+        rest = cKDTree(z[lo:]) if lo else tree                # partners j >= lo only
+        found = cKDTree(z[lo:lo + step]).sparse_distance_matrix(rest, radius, output_type="ndarray")
+        i, j = found["i"].astype(np.int64) + lo, found["j"].astype(np.int64) + lo
+        keep = j > i
+        if keep.any():
+            yield np.ascontiguousarray(i[keep]), np.ascontiguousarray(j[keep])
 
 
 def _empty_graph(n: int) -> NeighborGraph:
@@ -30,7 +59,9 @@ class KinodynamicModel(ConnectionModel):
     """Base of connection models with planned trajectories and exact pair-cost graphs (module docstring).
 
     Subclasses implement ``costs``, ``_discretize_plan(a, b, resolution) -> (..., steps)``,
-    ``_discretize_points(a, b, *plan) -> (points, edge)`` and ``_edges(states, radius) -> (src, dst, cost)``.
+    ``_discretize_points(a, b, *plan) -> (points, edge)``, ``_local_embedding`` and ``_local_costs``
+    (the hooks of :meth:`~planners.core.connection.ConnectionModel.neighbor_graph_local`, which
+    :meth:`_edges` uses too).
     """
 
     symmetric = False
@@ -69,6 +100,27 @@ class KinodynamicModel(ConnectionModel):
             yield (first, last, *self._discretize_points(a[sl], b[sl], *(part[sl] for part in plan)))
 
     # ----------------------------------------------------------- neighbour graphs
+    def _edges(self, states, radius: float):
+        """Directed edges (src, dst, cost) with cost <= radius, exactly; states (n, d) validated.
+
+        Candidates: a ball query in the model's ``_local_embedding(states, radius) -> (z, q)`` (every pair
+        within the radius either way lies within ``q`` in ``z``); costs: ``_local_costs(states, i, j, radius)``
+        (both directions, inf above the radius). The deadline is polled between blocks.
+        """
+        rho = float(radius)
+        z, query = self._local_embedding(states, rho)
+        states = c_array(states)
+        src, dst, cost = [np.zeros(0, dtype=np.int64)], [np.zeros(0, dtype=np.int64)], [np.zeros(0)]
+        stoppable = budget.active() and states.shape[0] > BLOCKED_GRAPH_STATES
+        for i, j in (pairs_in_blocks(z, query) if stoppable else _candidate_blocks(z, query)):
+            budget.poll()
+            fwd, rev = self._local_costs(states, i, j, rho)
+            kf, kr = np.isfinite(fwd), np.isfinite(rev)
+            src += [i[kf], j[kr]]
+            dst += [j[kf], i[kr]]
+            cost += [fwd[kf], rev[kr]]
+        return np.concatenate(src), np.concatenate(dst), np.concatenate(cost)
+
     def neighbor_graph(self, states, radius: float) -> NeighborGraph:
         """Every directed edge ``i -> j`` (i != j) with ``cost(states[i], states[j]) <= radius``.
 
