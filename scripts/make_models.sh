@@ -39,3 +39,6 @@ cp data/np_boot3/manifest.json lsd/models/narrow_passage/data_manifest.json
 
 # --- MultiRobot3 (iterative retraining) and Chain8: their own script, with its budgets (RESULTS section 8)
 bash scripts/make_multirobot3.sh
+
+# --- Spacecraft: its own script, with its budgets (RESULTS section 11)
+bash scripts/make_spacecraft.sh

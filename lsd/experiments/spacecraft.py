@@ -52,16 +52,25 @@ def _order_of_magnitude_success(rows_by_run) -> tuple[str, bool | None]:
 
 def _cost_immediately(rows_by_run) -> tuple[str, bool | None]:
     """Learned:0.5 within 5% of the best at the first N where it solves >= 90% ("almost immediately, within a few
-    percent"), while uniform at the largest N is more than 60% above the best."""
+    percent"); learned:0.9 reported beside it."""
     rows = rows_by_run["fmt"]
-    ls, lc, uc = table(rows, "learned:0.5", "success"), table(rows, "learned:0.5", "cost"), table(rows, "uniform", "cost")
+    ls, lc = table(rows, "learned:0.5", "success"), table(rows, "learned:0.5", "cost")
     n = _first(ls, 0.9)
-    top = max(uc)
     if n is None:
         return "learned:0.5 never solves 90% of the problems", False
-    text = (f"learned:0.5 at N = {n} (first N with ≥ 90% solved): {_fmt(lc[n])}; uniform at N = {top}: "
-            f"{_fmt(uc[top])} (normalized cost, solved problems)")
-    return text, bool(lc[n] <= 1.05 and uc[top] > 1.6)
+    c9 = table(rows, "learned:0.9", "cost")
+    text = (f"learned:0.5 at N = {n} (first N with ≥ 90% solved): {_fmt(lc[n])}, at N = 200: {_fmt(lc.get(200, math.nan))}; "
+            f"learned:0.9 at N = {n}: {_fmt(c9[n])} (normalized cost, solved problems)")
+    return text, bool(lc[n] <= 1.05)
+
+
+def _uniform_far(rows_by_run) -> tuple[str, bool | None]:
+    """Uniform at the largest N still more than 60% above the best (the paper: after 10,000 samples)."""
+    rows = rows_by_run["fmt"]
+    uc, hc = table(rows, "uniform", "cost"), table(rows, "hybrid", "cost")
+    top = max(uc)
+    return (f"uniform at N = {top}: {_fmt(uc[top])}, hybrid {_fmt(hc[top])} (normalized cost, solved problems)",
+            bool(uc[top] > 1.6))
 
 
 def learned_distribution_figure(out: Path, model, seeds, n_samples: int = 300, demo_samples: int = 1000,
@@ -113,8 +122,8 @@ SPACECRAFT = Experiment(
               quick_budgets=(50, 150)),),
     claims=(Claim("about an order of magnitude better success rate than uniform sampling",
                   _order_of_magnitude_success),
-            Claim("learned converges almost immediately to within a few percent of the best; uniform stays more "
-                  "than 60% above it", _cost_immediately)),
+            Claim("learned converges almost immediately to within a few percent of the best", _cost_immediately),
+            Claim("uniform sampling stays more than 60% above the best (after 10,000 samples)", _uniform_far)),
     figures=_figures,
     notes=("The paper runs uniform to 10,000 samples; here the largest N is 2000 (FMT\\* at N = 5000 takes ~17 s "
            "per solve on this 12-D system on one core: benchmarks/RESULTS.md).",),

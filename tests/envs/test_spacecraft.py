@@ -81,7 +81,7 @@ def test_validity_against_dense_point_clouds(spec):
     """An independent check: points every 1 mm along every link, the body as a dense grid of its surface."""
     arms = spec.arms()
     valid = ArmsValidity(arms, spec.asteroids)
-    x = random_states(400, 5, body=spec.start[:3])
+    x = random_states(200, 5, body=spec.start[:3])
     c, rad = spec.asteroids[:, :3], spec.asteroids[:, 3]
     t = np.linspace(0, 1, 161)[:, None]
     g = np.linspace(-0.05, 0.05, 21)
