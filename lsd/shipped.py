@@ -15,11 +15,17 @@ from pathlib import Path
 
 from planners.errors import InvalidInput, ModelFileError
 
-__all__ = ["SHIPPED", "shipped_models_dir", "shipped_model_dir"]
+__all__ = ["EXPERIMENT_MODELS", "MODELS", "SHIPPED", "shipped_models_dir", "shipped_model_dir"]
 
 #: shipped model folder name -> the env id it was trained for
 SHIPPED = {"geometric2d": "lsd/Geometric2D-v0", "narrow_passage": "lsd/NarrowPassage-v0",
            "multirobot3": "lsd/MultiRobot3-v0", "spacecraft": "lsd/Spacecraft-v0"}
+
+#: models shipped for one experiment only (not in ``lsd demo``): name -> env id
+EXPERIMENT_MODELS = {"narrow_passage_single": "lsd/NarrowPassage-v0", "narrow_passage_dependent": "lsd/NarrowPassage-v0"}
+
+#: every shipped model: name -> env id
+MODELS = {**SHIPPED, **EXPERIMENT_MODELS}
 
 
 def shipped_models_dir() -> Path:
@@ -28,7 +34,7 @@ def shipped_models_dir() -> Path:
 
 
 def shipped_model_dir(name: str, models: Path | None = None) -> Path:
-    """The folder of shipped model ``name`` (a key of :data:`SHIPPED`), checked to hold a model.
+    """The folder of shipped model ``name`` (a key of :data:`MODELS`), checked to hold a model.
 
     Args:
         name: the model's name.
@@ -38,8 +44,8 @@ def shipped_model_dir(name: str, models: Path | None = None) -> Path:
         InvalidInput: an unknown name.
         ModelFileError: no model in that folder.
     """
-    if name not in SHIPPED:
-        raise InvalidInput("name", f"one of {sorted(SHIPPED)}", name)
+    if name not in MODELS:
+        raise InvalidInput("name", f"one of {sorted(MODELS)}", name)
     folder = (shipped_models_dir() if models is None else Path(models)) / name
     if not (folder / "config.json").is_file():
         raise ModelFileError(f"{folder}: no shipped model here (regenerate with `bash scripts/make_models.sh`)")

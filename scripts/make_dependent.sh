@@ -10,7 +10,7 @@ WORKERS=${WORKERS:-2}
 # learned:0.5 mixture (one more round of its iterative retraining), 50 states each, evenly in time
 lsd generate --env lsd/NarrowPassage-v0 --problems 2000 --shard-size 100 --out data/np_dep --samples 500 --runs 2 \
     --sampler learned:0.5 --model lsd/models/narrow_passage --workers "$WORKERS" --no-progress
-TRAIN=(--steps 6000 --lr 1e-3 --beta 4e-3 --recon-weights auto --threads 2 --no-progress)
+TRAIN=(--steps 6000 --lr 1e-3 --beta 4e-3 --recon-weights auto --threads 1 --no-progress)   # the two trainings ran side by side
 lsd train --env lsd/NarrowPassage-v0 --data data/np_dep --out data/models/np_single "${TRAIN[@]}"
 lsd train --env lsd/NarrowPassage-v0 --data data/np_dep --out data/models/np_dependent --dependent 3 "${TRAIN[@]}"
 

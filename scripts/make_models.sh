@@ -42,3 +42,6 @@ bash scripts/make_multirobot3.sh
 
 # --- Spacecraft: its own script, with its budgets (RESULTS section 11)
 bash scripts/make_spacecraft.sh
+
+# --- the dependent-sets pair (Fig. 11; RESULTS section 12)
+bash scripts/make_dependent.sh

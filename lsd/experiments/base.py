@@ -38,7 +38,7 @@ from lsd.evaluate import EvalConfig, run_evaluation
 from lsd.outputs import check_output_dir
 from lsd.plots import plot_convergence
 from lsd.results import COLUMNS
-from lsd.shipped import SHIPPED, shipped_model_dir
+from lsd.shipped import MODELS, shipped_model_dir
 from planners.core.files import atomic_write_bytes
 from planners.errors import InvalidInput
 
@@ -58,7 +58,7 @@ class Run:
         samplers: sampler specs.
         budgets: sample budgets N (full run).
         planner: a planner name.
-        model: a shipped model's name (:data:`lsd.shipped.SHIPPED`), or None.
+        model: a shipped model's name (:data:`lsd.shipped.MODELS`), or None.
         problems: held-out problems (full run).
         quick_budgets: budgets of the quick form.
         quick_problems: problems of the quick form.
@@ -161,8 +161,8 @@ def run_experiment(experiment: Experiment, out, *, quick: bool = False, workers:
     rows_by_run: dict[str, list[dict]] = {}
     commands = []
     for run in experiment.runs:
-        if run.model is not None and run.model not in SHIPPED:
-            raise InvalidInput("model", f"a shipped model ({sorted(SHIPPED)})", run.model)
+        if run.model is not None and run.model not in MODELS:
+            raise InvalidInput("model", f"a shipped model ({sorted(MODELS)})", run.model)
         config = run.config(out, quick, workers)
         commands.append((run, run.command(config)))
         rows_by_run[run.name] = run_evaluation(config, progress=progress)

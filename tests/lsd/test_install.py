@@ -25,7 +25,9 @@ def test_a_regular_install_ships_the_models_and_runs_the_demo(tmp_path):
                             "--target", str(site), str(ROOT)], capture_output=True, text=True, timeout=300)
     assert build.returncode == 0, build.stderr
     assert sorted(p.name for p in (site / "lsd" / "models").iterdir()) == ["geometric2d", "multirobot3", "narrow_passage",
-                                                                           "policies", "spacecraft"]
+                                                                           "narrow_passage_dependent",
+                                                                           "narrow_passage_single", "policies",
+                                                                           "spacecraft"]
     for policy in (site / "lsd" / "models" / "policies").iterdir():  # the shipped RL policies (lsd.rl.shipped)
         assert {"policy.safetensors", "config.json"} <= {p.name for p in policy.iterdir()}, policy
     elsewhere = tmp_path / "elsewhere"
