@@ -14,8 +14,8 @@ Example:
 from __future__ import annotations
 
 from lsd.experiments.base import Claim, Experiment, Run, run_experiment, write_index
-from lsd.experiments.paper import GEOMETRIC, LAMBDA_SWEEP, NARROW_PASSAGE
 from lsd.experiments.dependent import DEPENDENT_SETS
+from lsd.experiments.paper import GEOMETRIC, LAMBDA_SWEEP, NARROW_PASSAGE
 from lsd.experiments.spacecraft import SPACECRAFT
 
 __all__ = ["EXPERIMENTS", "Claim", "Experiment", "Run", "run_experiment", "write_index"]

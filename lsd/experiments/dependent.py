@@ -13,8 +13,10 @@ Example:
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
+from matplotlib.figure import Figure
 
 from lsd.experiments.base import Claim, Experiment, Run, table
 
@@ -55,6 +57,26 @@ def _cost_no_worse(rows_by_run) -> tuple[str, bool | None]:
     return f"three-state / single cost, paired: {text}", (bool(max(finite) <= 1.01) if finite else None)
 
 
+def _figure(out: Path, rows_by_run, quick: bool) -> list[Path]:
+    """Fig. 11: success against N, single states against three-state sets, one panel per λ."""
+    fig = Figure(figsize=(9, 3.5), dpi=100)
+    axes = fig.subplots(1, len(SAMPLERS))
+    for ax, spec in zip(axes, SAMPLERS):
+        for run, label in (("single", "single states"), ("dependent", "three-state sets")):
+            success = table(rows_by_run[run], spec, "success")
+            ax.plot(list(success), list(success.values()), "-o", label=label)
+        ax.set_xscale("log")
+        ax.set_xlabel("number of samples")
+        ax.set_ylabel("success rate")
+        ax.set_title(f"NarrowPassage, {spec}")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8)
+    fig.tight_layout()
+    path = Path(out) / "dependent_success.png"
+    fig.savefig(path)
+    return [path]
+
+
 DEPENDENT_SETS = Experiment(
     name="dependent-sets", figure="Fig. 11",
     summary="NarrowPassage: single-state against three-state dependent sample sets (same data), λ = 0.5 and 0.9, FMT*.",
@@ -62,6 +84,7 @@ DEPENDENT_SETS = Experiment(
           Run("dependent", ENV_ID, SAMPLERS, BUDGETS, "fmt", "narrow_passage_dependent", quick_budgets=(50, 100))),
     claims=(Claim("at 100 samples and λ = 0.9, dependent sets raise success from 82% to 93%", _success_at_100),
             Claim("dependent sets cost no more than single states", _cost_no_worse)),
+    figures=_figure,
     notes=("Costs are compared problem by problem (each run normalizes by its own best cost, so normalized costs "
            "of the two runs are not comparable).",),
 )
