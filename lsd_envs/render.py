@@ -194,8 +194,37 @@ def _draw_robot(ax, arms, state, color, lw=1.5):
         ax.plot(arm[:, 0], arm[:, 1], arm[:, 2], "-o", color="k", lw=lw, ms=1.5)
 
 
+def _draw_spacecraft_xy(ax, problem, scene, samples, path) -> None:
+    """The x–y projection of :func:`_draw_spacecraft`, for 2-D axes (asteroids as discs, the body as squares)."""
+    for cx, cy, _, r in np.asarray(scene["asteroids"]):
+        ax.add_patch(Circle((cx, cy), r, color="tab:blue", alpha=0.35, zorder=1))
+    debris = np.asarray(scene["debris"])
+    ax.plot(debris[0], debris[1], "*", color="tab:green", ms=9, zorder=5)
+    if samples is not None and len(samples):
+        s = np.asarray(samples)[:2000]
+        ax.scatter(s[:, 0], s[:, 1], s=2, c="tab:purple", alpha=0.4, zorder=2, linewidths=0)
+    if path is not None and len(path) > 1:
+        pts = np.asarray(path)
+        ax.plot(pts[:, 0], pts[:, 1], color="tab:orange", lw=1.5, zorder=3)
+    arms = scene["arms"]
+    h = 0.5 * arms.body_size
+    for state, color in ((problem.start, "red"), (problem.goal.center, "blue")):
+        ax.add_patch(Rectangle((state[0] - h, state[1] - h), 2 * h, 2 * h, fill=False, ec=color, lw=1.2, zorder=4))
+        for arm in arms.points(state[None])[0]:
+            ax.plot(arm[:, 0], arm[:, 1], "-", color="k", lw=1.0, zorder=4)
+    ax.set_xlim(0, 1)
+    ax.set_ylim(0, 1)
+    ax.set_aspect("equal")
+
+
 def _draw_spacecraft(ax, problem, scene, samples, path) -> None:
-    """Asteroids (blue spheres), debris (green), the robot at the start (red) and the goal (blue), body path."""
+    """Asteroids (blue spheres), debris (green), the robot at the start (red) and the goal (blue), body path.
+
+    On 2-D axes (a grid of pictures, as ``lsd demo`` draws), the x–y projection.
+    """
+    if not hasattr(ax, "plot_surface"):
+        _draw_spacecraft_xy(ax, problem, scene, samples, path)
+        return
     u, v = np.mgrid[0:2 * np.pi:12j, 0:np.pi:7j]
     for cx, cy, cz, r in np.asarray(scene["asteroids"]):
         ax.plot_surface(cx + r * np.cos(u) * np.sin(v), cy + r * np.sin(u) * np.sin(v), cz + r * np.cos(v),

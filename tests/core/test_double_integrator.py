@@ -20,7 +20,7 @@ from hypothesis import strategies as st
 from scipy.integrate import solve_bvp
 from scipy.optimize import minimize_scalar
 
-import planners.core.double_integrator as di_module
+import planners.core.kinodynamic as kinodynamic_module
 from planners.core.double_integrator import DoubleIntegrator, reverse_states
 from planners.errors import InvalidInput
 from planners.fmt import FMTStar
@@ -330,7 +330,7 @@ def test_neighbor_graph_equals_brute_force(k, weights, n):
 
 
 def test_neighbor_graph_in_blocks_equals_brute_force(monkeypatch):
-    monkeypatch.setattr(di_module, "_BLOCK_PAIRS", 2000)  # 200 states: blocks of 10 sources
+    monkeypatch.setattr(kinodynamic_module, "_BLOCK_PAIRS", 2000)  # 200 states: blocks of 10 sources
     rng = np.random.default_rng(17)
     di = DoubleIntegrator(3)
     x = random_states(rng, 200, 3)
