@@ -327,10 +327,9 @@ class DoubleIntegrator(KinodynamicModel):
         alpha = min(1.0, float(np.linalg.norm(wp.max(axis=0) - wp.min(axis=0))) / p_bound)
         return np.hstack([wp / p_bound, wv / (rho / 2.0)]), math.sqrt(1.0 + alpha * alpha) * (1 + _SLACK)
 
-    def _local_costs(self, states, i, j, rho: float):
-        """J* of ``i[e] -> j[e]`` and ``j[e] -> i[e]``, inf where above ``rho`` (the filters of :meth:`_edges`)."""
-        fwd, rev = pair_costs(c_array(states), i, j, self._sqrt_w, rho)
-        return np.where(fwd <= rho, fwd, np.inf), np.where(rev <= rho, rev, np.inf)
+    def _candidate_costs(self, states, i, j, rho: float):
+        """J* of ``i[e] -> j[e]`` and ``j[e] -> i[e]``, inf where the filters of :meth:`_edges` rule out ``<= rho``."""
+        return pair_costs(c_array(states), i, j, self._sqrt_w, rho)
 
     # ------------------------------------------------------ cost-ball measures
     @property

@@ -203,8 +203,8 @@ class DoubleIntegratorWithJoints(KinodynamicModel):
         z = np.hstack([wp / p_bound, wv / (rho / 2.0), states[:, n:] * (w / rho)])
         return z, math.sqrt(2.0 + alpha * alpha) * (1 + _SLACK)
 
-    def _local_costs(self, states, i, j, rho: float):
-        """Cost (1) of ``i[e] -> j[e]`` and ``j[e] -> i[e]``, inf where above ``rho`` (the pre-filters first)."""
+    def _candidate_costs(self, states, i, j, rho: float):
+        """Cost (1) of ``i[e] -> j[e]`` and ``j[e] -> i[e]``, inf where the pre-filters rule out ``<= rho``."""
         states = c_array(states)
         n = 2 * self.k
         arm = self.joint_weight * np.abs(states[i, n:] - states[j, n:]).sum(axis=1)
@@ -214,7 +214,7 @@ class DoubleIntegratorWithJoints(KinodynamicModel):
             # pair_costs reads each row's first 2k entries: the body
             f, r = pair_costs(states, i[near], j[near], self.body._sqrt_w, rho)
             fwd[near], rev[near] = f + arm[near], r + arm[near]
-        return np.where(fwd <= rho, fwd, np.inf), np.where(rev <= rho, rev, np.inf)
+        return fwd, rev
 
     # ------------------------------------------------------ cost-ball measures
     @property

@@ -59,9 +59,10 @@ class KinodynamicModel(ConnectionModel):
     """Base of connection models with planned trajectories and exact pair-cost graphs (module docstring).
 
     Subclasses implement ``costs``, ``_discretize_plan(a, b, resolution) -> (..., steps)``,
-    ``_discretize_points(a, b, *plan) -> (points, edge)``, ``_local_embedding`` and ``_local_costs``
-    (the hooks of :meth:`~planners.core.connection.ConnectionModel.neighbor_graph_local`, which
-    :meth:`_edges` uses too).
+    ``_discretize_points(a, b, *plan) -> (points, edge)``, ``_local_embedding(states, rho) -> (z, q)`` and
+    ``_candidate_costs(states, i, j, rho) -> (fwd, rev)`` (exact costs of candidate pairs, inf where the
+    model's filters rule out ``<= rho``; values above ``rho`` may remain). :meth:`_edges` uses both, as does
+    :meth:`~planners.core.connection.ConnectionModel.neighbor_graph_local` through :meth:`_local_costs`.
     """
 
     symmetric = False
@@ -100,12 +101,17 @@ class KinodynamicModel(ConnectionModel):
             yield (first, last, *self._discretize_points(a[sl], b[sl], *(part[sl] for part in plan)))
 
     # ----------------------------------------------------------- neighbour graphs
+    def _local_costs(self, states, i, j, rho: float):
+        """:meth:`_candidate_costs`, inf above ``rho`` (the hook :meth:`neighbor_graph_local` reads)."""
+        fwd, rev = self._candidate_costs(states, i, j, rho)
+        return np.where(fwd <= rho, fwd, np.inf), np.where(rev <= rho, rev, np.inf)
+
     def _edges(self, states, radius: float):
         """Directed edges (src, dst, cost) with cost <= radius, exactly; states (n, d) validated.
 
         Candidates: a ball query in the model's ``_local_embedding(states, radius) -> (z, q)`` (every pair
-        within the radius either way lies within ``q`` in ``z``); costs: ``_local_costs(states, i, j, radius)``
-        (both directions, inf above the radius). The deadline is polled between blocks.
+        within the radius either way lies within ``q`` in ``z``); costs: ``_candidate_costs(states, i, j, radius)``
+        (both directions), kept where at most the radius. The deadline is polled between blocks.
         """
         rho = float(radius)
         z, query = self._local_embedding(states, rho)
@@ -114,8 +120,8 @@ class KinodynamicModel(ConnectionModel):
         stoppable = budget.active() and states.shape[0] > BLOCKED_GRAPH_STATES
         for i, j in (pairs_in_blocks(z, query) if stoppable else _candidate_blocks(z, query)):
             budget.poll()
-            fwd, rev = self._local_costs(states, i, j, rho)
-            kf, kr = np.isfinite(fwd), np.isfinite(rev)
+            fwd, rev = self._candidate_costs(states, i, j, rho)
+            kf, kr = fwd <= rho, rev <= rho
             src += [i[kf], j[kr]]
             dst += [j[kf], i[kr]]
             cost += [fwd[kf], rev[kr]]
