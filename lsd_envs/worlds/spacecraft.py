@@ -67,11 +67,10 @@ import numpy as np
 
 from lsd_envs.arms import JOINT_LIMIT, STATE_DIM, ArmGeometry, ArmsValidity
 from lsd_envs.worlds.double_integrator import json_array, json_number
-from planners.core import budget
 from planners.core.double_integrator_joints import DoubleIntegratorWithJoints
 from planners.core.geometry import point_box_distances
 from planners.core.goal import GoalRegion
-from planners.core.motion import MAX_CHECK_STATES, DiscreteMotionValidator, velocity_in_bounds
+from planners.core.motion import DiscreteMotionValidator, velocity_in_bounds
 from planners.core.problem import PlanningProblem
 from planners.core.space import BoxStateSpace
 from planners.core.validation import RngLike, as_generator, positive
@@ -131,7 +130,9 @@ class GripGoal(GoalRegion):
         """``n`` arm-angle vectors (n, 6) uniform on ``{end effectors at most max_gap apart}``."""
         gen = as_generator(rng)
         out, have = [], 0
-        for _ in range(10_000):
+        for batch in range(10_000):
+            if batch == 50 and have == 0:   # 409,600 uniform draws and not one grip: the gap is out of reach
+                break
             theta = self.joint_low + gen.random((8192, 6)) * (self.joint_high - self.joint_low)
             probe = np.zeros((theta.shape[0], STATE_DIM))
             probe[:, 6:] = theta
@@ -140,7 +141,8 @@ class GripGoal(GoalRegion):
             have += len(keep)
             if have >= n:
                 return np.concatenate(out)[:n]
-        raise InvalidInput("max_gap", "a gap the arms can close", self.max_gap)
+        raise InvalidInput("max_gap", f"a gap the arms can close (none of {8192 * (batch + 1)} uniform arm poses "
+                           "brings the end effectors this close)", self.max_gap)
 
     def sample(self, n: int, rng: RngLike = None) -> np.ndarray:
         gen = as_generator(rng)
@@ -178,16 +180,7 @@ class SpacecraftMotionValidator(DiscreteMotionValidator):
         self.vmin, self.vmax = space.low[3:6], space.high[3:6]
 
     def check_motions(self, a, b) -> np.ndarray:
-        a = np.asarray(a, dtype=np.float64)
-        b = np.asarray(b, dtype=np.float64)
-        m = a.shape[0]
-        self.edges_checked += m
-        ok = np.ones(m, dtype=bool)
-        for first, last, pts, edge in self.connection.discretize_chunks(a, b, self.resolution, MAX_CHECK_STATES):
-            if last < m:
-                budget.poll()
-            starts = np.searchsorted(edge, np.arange(last - first + 1))
-            ok[first:last] = self.is_valid.edges_valid(pts, starts)
+        ok = super().check_motions(a, b)   # the states, through ArmsValidity.edges_valid (early exit per edge)
         if ok.any():
             sel = np.flatnonzero(ok)
             ok[sel] = velocity_in_bounds(self.connection.body, np.asarray(a, dtype=np.float64)[sel],

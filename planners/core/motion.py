@@ -55,6 +55,10 @@ class DiscreteMotionValidator(MotionValidator):
     resolution (one trajectory too long to fit in memory is refused); inside a
     planner's time limit the deadline is polled between pieces.
 
+    A checker with an ``edges_valid(points, starts) -> (m,) bool`` method (edge ``e``'s states are
+    ``points[starts[e]:starts[e + 1]]``) is asked per edge instead, so it can stop at an edge's first
+    invalid state.
+
     Args:
         is_valid: validity of states, (n, d) -> (n,) bool (bounds included).
         connection: the connection model that produces the trajectories.
@@ -80,9 +84,13 @@ class DiscreteMotionValidator(MotionValidator):
             bad = ~self.is_valid(pts)
             return np.bincount(edge[bad], minlength=m) == 0
         ok = np.empty(m, dtype=bool)
+        edges_valid = getattr(self.is_valid, "edges_valid", None)
         for first, last, pts, edge in chunks(a, b, self.resolution, MAX_CHECK_STATES):
             if last < m:
                 budget.poll()
+            if edges_valid is not None:  # a checker that walks each edge's states itself (and stops early)
+                ok[first:last] = edges_valid(pts, np.searchsorted(edge, np.arange(last - first + 1)))
+                continue
             bad = ~self.is_valid(pts)
             ok[first:last] = np.bincount(edge[bad], minlength=last - first) == 0
         return ok
