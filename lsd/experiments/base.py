@@ -210,6 +210,16 @@ def table(rows: list[dict], sampler: str, value: str) -> dict[int, float]:
     return out
 
 
+def first_budget(success: dict[int, float], level: float) -> int | None:
+    """The smallest budget N whose success rate reaches ``level`` (None if none does)."""
+    return next((n for n in sorted(success) if success[n] >= level - 1e-9), None)
+
+
+def number(value: float, digits: int = 3) -> str:
+    """A measured figure for a claims table: ``digits`` decimals, or an em dash when not finite."""
+    return "—" if not math.isfinite(value) else f"{value:.{digits}f}"
+
+
 def median_time(rows: list[dict], sampler: str, n: int) -> float:
     """Median ``time_s`` of one sampler at budget ``n``."""
     times = [r["time_s"] for r in rows if r["sampler"] == sampler and r["n_samples"] == n]

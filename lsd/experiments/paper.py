@@ -15,7 +15,7 @@ import numpy as np
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
-from lsd.experiments.base import EVALUATION_SEED, Claim, Experiment, Run, median_time, table
+from lsd.experiments.base import EVALUATION_SEED, Claim, Experiment, Run, first_budget, median_time, number, table
 from lsd.shipped import shipped_model_dir
 from lsd_envs.render import draw_problem
 from planners.registry import planner_class
@@ -28,10 +28,6 @@ NP_BUDGETS = (50, 100, 200, 500, 1000, 2000)
 LAMBDAS = (0.0, 0.1, 0.25, 0.5, 0.75, 0.9, 1.0)
 
 
-def _fmt(value: float, digits: int = 3) -> str:
-    return "—" if not math.isfinite(value) else f"{value:.{digits}f}"
-
-
 # ------------------------------------------------------------------ Fig. 3: geometric
 def _near_best_immediately(rows_by_run) -> tuple[str, bool | None]:
     """Learned (FMT*) within 5% of the best at the first budget where it solves >= 90%: "almost immediately"."""
@@ -39,8 +35,8 @@ def _near_best_immediately(rows_by_run) -> tuple[str, bool | None]:
     success, cost = table(rows, "learned:0.5", "success"), table(rows, "learned:0.5", "cost")
     for n in sorted(success):
         if success[n] >= 0.9:
-            return (f"FMT\\* learned:0.5 at N = {n} (first N with ≥ 90% solved): normalized cost {_fmt(cost[n])}; "
-                    f"uniform {_fmt(table(rows, 'uniform', 'cost')[n])}, hybrid {_fmt(table(rows, 'hybrid', 'cost')[n])}",
+            return (f"FMT\\* learned:0.5 at N = {n} (first N with ≥ 90% solved): normalized cost {number(cost[n])}; "
+                    f"uniform {number(table(rows, 'uniform', 'cost')[n])}, hybrid {number(table(rows, 'hybrid', 'cost')[n])}",
                     cost[n] <= 1.05)
     return "learned:0.5 never solves 90% of the problems", False
 
@@ -54,7 +50,7 @@ def _bit_at_least_as_good(rows_by_run) -> tuple[str, bool | None]:
     if not ns:
         return "BIT\\* solves fewer than 90% at every budget", None
     gaps = {n: lc[n] - uc[n] for n in ns}
-    text = "; ".join(f"N = {n}: {_fmt(lc[n])} vs {_fmt(uc[n])}" for n in ns)
+    text = "; ".join(f"N = {n}: {number(lc[n])} vs {number(uc[n])}" for n in ns)
     return f"BIT\\* learned vs uniform normalized cost — {text}", all(g <= 0.005 for g in gaps.values())
 
 
@@ -106,14 +102,11 @@ def _order_of_magnitude(rows_by_run) -> tuple[str, bool | None]:
     rows = rows_by_run["fmt"]
     us, ls = table(rows, "uniform", "success"), table(rows, "learned:0.5", "success")
 
-    def first(success: dict, level: float):
-        return next((n for n in sorted(success) if success[n] >= level - 1e-9), None)
-
-    nu, nl = first(us, 0.9), first(ls, 0.9)
+    nu, nl = first_budget(us, 0.9), first_budget(ls, 0.9)
     top = max(us)
     text = (f"≥ 90% solved: uniform from N = {nu}, learned:0.5 from N = {nl}; at N = {top} uniform solves "
-            f"{us[top]:.0%}, which learned:0.5 reaches from N = {first(ls, us[top])} and uniform itself from "
-            f"N = {first(us, us[top])}")
+            f"{us[top]:.0%}, which learned:0.5 reaches from N = {first_budget(ls, us[top])} and uniform itself from "
+            f"N = {first_budget(us, us[top])}")
     if nu is None or nl is None:
         return text, None if nu is None else False
     ratio = nu / nl
@@ -125,8 +118,8 @@ def _cost_converges(rows_by_run) -> tuple[str, bool | None]:
     rows = rows_by_run["fmt"]
     lc, uc = table(rows, "learned:0.5", "cost"), table(rows, "uniform", "cost")
     n = 200 if 200 in lc else min(lc)
-    return (f"normalized cost at N = {n}: learned:0.5 {_fmt(lc[n])}, learned:0.9 "
-            f"{_fmt(table(rows, 'learned:0.9', 'cost')[n])}, uniform {_fmt(uc[n])}", lc[n] <= 1.10)
+    return (f"normalized cost at N = {n}: learned:0.5 {number(lc[n])}, learned:0.9 "
+            f"{number(table(rows, 'learned:0.9', 'cost')[n])}, uniform {number(uc[n])}", lc[n] <= 1.10)
 
 
 def _learned_distributions(out: Path, rows_by_run, quick: bool) -> list[Path]:
@@ -171,8 +164,8 @@ def _alike(rows_by_run, run: str = "fmt") -> tuple[str, bool | None]:
     costs = {lam: table(rows, _label(lam), "cost")[top] for lam in LAMBDAS if lam >= 0.25}
     finite = [c for c in costs.values() if math.isfinite(c)]
     spread = max(finite) - min(finite) if finite else math.nan
-    text = ", ".join(f"λ = {lam:g}: {_fmt(c)}" for lam, c in costs.items())
-    return f"normalized cost at N = {top}: {text} (spread {_fmt(spread)})", bool(spread <= 0.03) if finite else None
+    text = ", ".join(f"λ = {lam:g}: {number(c)}" for lam, c in costs.items())
+    return f"normalized cost at N = {top}: {text} (spread {number(spread)})", bool(spread <= 0.03) if finite else None
 
 
 def _high_lambda_fails(rows_by_run, run: str = "fmt") -> tuple[str, bool | None]:

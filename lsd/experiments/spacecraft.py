@@ -15,7 +15,7 @@ import gymnasium as gym
 from matplotlib.figure import Figure
 
 from lsd.demonstrations import solve_demonstration
-from lsd.experiments.base import EVALUATION_SEED, Claim, Experiment, Run, table
+from lsd.experiments.base import EVALUATION_SEED, Claim, Experiment, Run, first_budget, number, table
 from lsd.shipped import shipped_model_dir
 from wrappers.samplers import make_sampler
 
@@ -27,21 +27,13 @@ ENV_ID = "lsd/Spacecraft-v0"
 PROJECTIONS = ((0, 1, "x", "y"), (0, 3, "x", "ẋ"), (6, 7, "α (left)", "β₁ (left)"), (7, 8, "β₁ (left)", "β₂ (left)"))
 
 
-def _fmt(value: float) -> str:
-    return "—" if not math.isfinite(value) else f"{value:.3f}"
-
-
-def _first(success: dict, level: float):
-    return next((n for n in sorted(success) if success[n] >= level - 1e-9), None)
-
-
 def _order_of_magnitude_success(rows_by_run) -> tuple[str, bool | None]:
     """"About an order of magnitude better in finding solutions": samples each needs for 90% solved (ratio >= 5),
     and the success rates at the smallest N."""
     rows = rows_by_run["fmt"]
     us, ls = table(rows, "uniform", "success"), table(rows, "learned:0.5", "success")
     low = min(us)
-    nu, nl = _first(us, 0.9), _first(ls, 0.9)
+    nu, nl = first_budget(us, 0.9), first_budget(ls, 0.9)
     text = (f"success at N = {low}: uniform {us[low]:.0%}, learned:0.5 {ls[low]:.0%}, learned:0.9 "
             f"{table(rows, 'learned:0.9', 'success')[low]:.0%}; ≥ 90% solved: uniform from N = {nu}, "
             f"learned:0.5 from N = {nl}")
@@ -55,12 +47,12 @@ def _cost_immediately(rows_by_run) -> tuple[str, bool | None]:
     percent"); learned:0.9 reported beside it."""
     rows = rows_by_run["fmt"]
     ls, lc = table(rows, "learned:0.5", "success"), table(rows, "learned:0.5", "cost")
-    n = _first(ls, 0.9)
+    n = first_budget(ls, 0.9)
     if n is None:
         return "learned:0.5 never solves 90% of the problems", False
     c9 = table(rows, "learned:0.9", "cost")
-    text = (f"learned:0.5 at N = {n} (first N with ≥ 90% solved): {_fmt(lc[n])}, at N = 200: {_fmt(lc.get(200, math.nan))}; "
-            f"learned:0.9 at N = {n}: {_fmt(c9[n])} (normalized cost, solved problems)")
+    text = (f"learned:0.5 at N = {n} (first N with ≥ 90% solved): {number(lc[n])}, at N = 200: {number(lc.get(200, math.nan))}; "
+            f"learned:0.9 at N = {n}: {number(c9[n])} (normalized cost, solved problems)")
     return text, bool(lc[n] <= 1.05)
 
 
@@ -69,7 +61,7 @@ def _uniform_far(rows_by_run) -> tuple[str, bool | None]:
     rows = rows_by_run["fmt"]
     uc, hc = table(rows, "uniform", "cost"), table(rows, "hybrid", "cost")
     top = max(uc)
-    return (f"uniform at N = {top}: {_fmt(uc[top])}, hybrid {_fmt(hc[top])} (normalized cost, solved problems)",
+    return (f"uniform at N = {top}: {number(uc[top])}, hybrid {number(hc[top])} (normalized cost, solved problems)",
             bool(uc[top] > 1.6))
 
 
