@@ -255,3 +255,39 @@ def test_cli_problem_and_plan(tmp_path, capsys):
     assert main(["plan", "--problem", str(path), "--samples", "200", "--json", "--plot", str(tmp_path / "s.png")]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["n_samples"] == 200 and (tmp_path / "s.png").stat().st_size > 1000
+
+
+def test_bad_env_options_and_worlds_name_the_field(spec):
+    from lsd_envs.worlds.spacecraft import GripGoal
+    from planners.errors import InvalidInput
+    env = gym.make("lsd/Spacecraft-v0")
+    with pytest.raises(InvalidInput, match="system 'spacecraft'"):
+        env.reset(options={"problem": {"system": "chain"}})
+    fewer = spec.to_dict()
+    fewer["asteroids"] = fewer["asteroids"][:5]
+    with pytest.raises(InvalidInput) as err:
+        env.reset(options={"problem": fewer})
+    assert "20 asteroids" in str(err.value) and "5" in str(err.value)
+    for kwargs, field in (({"n_asteroids": -1}, "n_asteroids"), ({"resolution": 0}, "resolution")):
+        with pytest.raises(InvalidInput) as err:
+            gym.make("lsd/Spacecraft-v0", **kwargs)
+        assert err.value.field == field
+    with pytest.raises(InvalidInput) as err:
+        random_spacecraft_world(0, speed=2.0)
+    assert err.value.field == "speed"
+    with pytest.raises(InvalidInput) as err:
+        ArmsValidity(spec.arms(), spec.asteroids)(np.zeros((3, 6)))
+    assert err.value.field == "states" and "(n, 12)" in str(err.value)
+    with pytest.raises(InvalidInput) as err:
+        GripGoal(spec.arms(), spec.debris, max_gap=1e-4).sample(1, rng=0)
+    assert err.value.field == "max_gap"
+    cornered = spec.to_dict()
+    cornered["debris"] = [0.0, 0.0, 0.0]      # the arms cannot hold it with the body inside the workspace
+    with pytest.raises(InvalidInput) as err:
+        planning_problem_from_dict(cornered)
+    assert err.value.field == "debris"
+    bad_arm = spec.to_dict()
+    bad_arm["arm"] = [0.08, 0.08]
+    with pytest.raises(ProblemFileError) as err:
+        SpacecraftSpec.from_dict(bad_arm)
+    assert err.value.field == "arm"
