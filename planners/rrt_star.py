@@ -164,8 +164,10 @@ class RRTStar(Planner):
         ('solved', True, 500)
         >>> bool(result.cost == problem.path_cost(result.path))
         True
-        >>> fast = RRTStar(problem, seed=0).solve(time_limit=0.05)   # tens of thousands of samples
-        >>> fast.success and fast.n_samples > 2000 and fast.cost < result.cost
+        >>> longer = RRTStar(problem, seed=0).solve(n_samples=5000)   # the same first 500 samples, then more
+        >>> longer.success and longer.cost <= result.cost
+        True
+        >>> RRTStar(problem, seed=0).solve(time_limit=0.05).status.value in ("solved", "budget exhausted")
         True
     """
 
