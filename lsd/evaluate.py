@@ -38,7 +38,7 @@ from lsd.jobs import JobInterrupted, JobRunner
 from lsd.outputs import check_output_dir
 from lsd.plots import plot_convergence
 from lsd.results import add_normalized_cost, read_results, summary_markdown, write_results
-from lsd.rl.evaluation import check_rl, rl_rows, rollout_policy
+from lsd.rl.evaluation import check_rl, rl_digests, rl_rows, rollout_policy
 from lsd.seeding import evaluation_run_seed
 from lsd_envs.registration import ENVS, make_env
 from lsd_envs.worlds.problem_io import write_json_atomic
@@ -265,19 +265,23 @@ def run_evaluation(config: EvalConfig, progress: bool = True, overwrite: bool = 
 
 def _evaluate(config: EvalConfig, specs, out: Path, parts: Path, progress: bool, overwrite: bool) -> list[dict]:
     record = config.record()
+    if config.model:
+        # the weights' digest, so a resumed evaluation never mixes rows of a model retrained in place
+        model_config = check_model_dir(config.model, config.env_id, config.env_kwargs, config.first_seed)
+        record["model_sha256"] = model_config["tensors"]["sha256"]
+    if config.rl:
+        check_rl(config.rl, config.env_id)
+        record["rl_sha256"] = rl_digests(config.rl)
     cfg_path = out / "eval_config.json"
     if cfg_path.exists() and not overwrite:
         previous = _read_record(cfg_path)
         if previous != json.loads(json.dumps(record)):
-            raise InvalidInput("out", f"a fresh directory or one holding the same evaluation (see {cfg_path}; "
-                               "pass --overwrite to start again)", str(out))
+            changed = sorted(k for k in set(previous) | set(record) if previous.get(k) != record.get(k))
+            raise InvalidInput("out", f"a fresh directory or one holding the same evaluation (see {cfg_path}: "
+                               f"{', '.join(changed)} differ; pass --overwrite to start again)", str(out))
     elif overwrite:
         for p in parts.glob("*.csv"):
             p.unlink()
-    if config.model:
-        check_model_dir(config.model, config.env_id, config.env_kwargs, config.first_seed)
-    if config.rl:
-        check_rl(config.rl, config.env_id)
     problems = read_problem_file(config.problem_file) if config.problem_file else None
     check_memory(config, problems)
     write_json_atomic(cfg_path, record)

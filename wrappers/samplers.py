@@ -26,6 +26,7 @@ Example:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 from planners.errors import InvalidInput, ModelFileError
 from planners.samplers import MixtureSampler
@@ -86,16 +87,31 @@ class SamplerSpec:
         return self.kind == _ROLLOUTS
 
 
-_MODEL_CACHE: dict[str, tuple] = {}
+_MODEL_CACHE: dict[tuple, tuple] = {}
+
+
+def files_stamp(folder: Path) -> tuple:
+    """(size, mtime_ns) of each file in ``folder``: changes when a model is saved again in place."""
+    try:
+        return tuple(sorted((p.name, st.st_size, st.st_mtime_ns) for p in folder.iterdir()
+                            if p.is_file() and (st := p.stat())))
+    except OSError:
+        return ()
 
 
 def cached_model(model_dir) -> tuple:
-    """``load_model(model_dir)``, loaded once per process: ``(model, config)``."""
-    key = str(model_dir)
+    """``load_model(model_dir)``, loaded once per process: ``(model, config)``.
+
+    The cache is keyed on the folder and its files' sizes and modification times, so a model retrained or
+    copied in place (a notebook that trains, then evaluates) is loaded again rather than served stale.
+    """
+    key = (str(model_dir), files_stamp(Path(model_dir)))
     if key not in _MODEL_CACHE:
         from wrappers.learning.model_io import load_model
 
-        _MODEL_CACHE[key] = load_model(key)
+        for old in [k for k in _MODEL_CACHE if k[0] == key[0]]:
+            del _MODEL_CACHE[old]
+        _MODEL_CACHE[key] = load_model(str(model_dir))
     return _MODEL_CACHE[key]
 
 

@@ -17,6 +17,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         help="a smoke run: few problems and budgets, the same code path (not a measurement)")
     parser.add_argument("--workers", type=int, default=1, help="parallel worker processes (default 1)")
     parser.add_argument("--quiet", action="store_true", help="no progress bars")
+    parser.add_argument("--overwrite", action="store_true",
+                        help="discard the runs' finished work in --out and start again (e.g. after retraining a model)")
 
 
 def run(args) -> int:
@@ -33,7 +35,7 @@ def run(args) -> int:
         print(f"wrote {write_index(args.out, EXPERIMENTS.values())}")
         return 0
     report = run_experiment(EXPERIMENTS[args.name], args.out, quick=args.quick, workers=args.workers,
-                            progress=not args.quiet)
+                            progress=not args.quiet, overwrite=args.overwrite)
     for claim, figure, verdict in report["claims"]:
         print(f"- {claim}\n    {figure}\n    -> {'holds' if verdict else 'does not hold' if verdict is False else 'undecided'}")
     print(f"wrote {args.out}/results.csv, {args.out}/claims.md and {len(report['figures'])} figures")

@@ -148,8 +148,11 @@ def _verdict(value: bool | None) -> str:
 
 
 def run_experiment(experiment: Experiment, out, *, quick: bool = False, workers: int = 1,
-                   progress: bool = True) -> dict:
+                   progress: bool = True, overwrite: bool = False) -> dict:
     """Run (or resume) ``experiment`` into ``out``; see the module docstring.
+
+    A run whose folder holds another evaluation (other settings, or a model retrained since) is refused unless
+    ``overwrite``, which discards that run's finished problems and starts it again.
 
     Returns:
         ``{"rows": rows by run, "claims": [(claim, figure, verdict)], "figures": [paths]}``.
@@ -165,7 +168,7 @@ def run_experiment(experiment: Experiment, out, *, quick: bool = False, workers:
             raise InvalidInput("model", f"a shipped model ({sorted(MODELS)})", run.model)
         config = run.config(out, quick, workers)
         commands.append((run, run.command(config)))
-        rows_by_run[run.name] = run_evaluation(config, progress=progress)
+        rows_by_run[run.name] = run_evaluation(config, progress=progress, overwrite=overwrite)
     _write_rows(out / "results.csv", rows_by_run)
     figures = []
     for name, rows in rows_by_run.items():

@@ -16,24 +16,28 @@ Example:
 
 from __future__ import annotations
 
+from pathlib import Path
+
 from lsd.rl.controllers import CONTROLLERS, make_controller
 from lsd.rl.envs import make_rl_env
 from lsd.rl.policy import Policy, load_policy
 from lsd.rl.rollout import rollout_row
 from planners.errors import InvalidInput, ModelFileError
+from wrappers.samplers import files_stamp
 
-__all__ = ["actor", "check_rl", "rl_rows", "rollout_policy"]
+__all__ = ["actor", "check_rl", "rl_digests", "rl_rows", "rollout_policy"]
 
-_POLICIES: dict[str, Policy] = {}
+_POLICIES: dict[tuple, Policy] = {}
 
 
 def actor(spec: str):
     """The controller ``spec`` names, or the policy in folder ``spec`` (loaded once per process)."""
     if spec.startswith("controller:"):
         return make_controller(spec)
-    if spec not in _POLICIES:
-        _POLICIES[spec] = load_policy(spec)
-    return _POLICIES[spec]
+    key = (spec, files_stamp(Path(spec)))  # a policy saved again in place is loaded again
+    if key not in _POLICIES:
+        _POLICIES[key] = load_policy(spec)
+    return _POLICIES[key]
 
 
 def check_rl(specs, env_id: str) -> list[str]:
@@ -56,6 +60,15 @@ def check_rl(specs, env_id: str) -> list[str]:
     if len(set(labels)) != len(labels):
         raise InvalidInput("rl", "entries with distinct labels (rl:<algo> per policy)", labels)
     return labels
+
+
+def rl_digests(specs) -> list[str | None]:
+    """Each ``--rl`` entry's weights sha256 (None for a controller), so a resumed evaluation notices a retrained policy."""
+    out = []
+    for spec in specs:
+        a = actor(spec)
+        out.append((a.config.get("tensors") or {}).get("sha256") if isinstance(a, Policy) else None)
+    return out
 
 
 def rl_rows(specs, env_id: str, *, seed: int, index: int, problem: dict | None = None) -> list[dict]:

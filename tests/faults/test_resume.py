@@ -114,6 +114,26 @@ def test_eval_config_records_what_defines_the_results(lsd, tmp_path):
     assert record["samplers"] == ["uniform", "hybrid"] and "workers" not in record
 
 
+def test_resuming_after_the_model_was_retrained_in_place_is_refused(lsd, dataset, tmp_path):
+    """A model folder retrained between two runs of one evaluation must not mix rows of both models: the
+    weights' sha256 is part of the record, and the refusal names it."""
+    model, out = tmp_path / "m", tmp_path / "e"
+    assert lsd(*train_args(dataset, model))[0] == 0
+    args = ["evaluate", "--env", ENV, "--samplers", "learned:0.5", "--samples", "100", "--problems", 2,
+            "--model", model, "--out", out, "--quiet"]
+    assert lsd(*args)[0] == 0
+    first = json.loads((out / "eval_config.json").read_text())
+    assert len(first["model_sha256"]) == 64
+    assert lsd(*args)[0] == 0  # the same model: resumes
+    assert lsd(*train_args(dataset, tmp_path / "m2", "--seed", "1"))[0] == 0
+    for name in ("model.safetensors", "config.json"):  # retrained in place
+        (model / name).write_bytes((tmp_path / "m2" / name).read_bytes())
+    status, err = lsd(*args)
+    assert status == 2 and "model_sha256" in err and "--overwrite" in err
+    assert lsd(*args, "--overwrite")[0] == 0
+    assert json.loads((out / "eval_config.json").read_text())["model_sha256"] != first["model_sha256"]
+
+
 # ------------------------------------------------------------------ a model that draws nothing valid on one problem
 def test_a_sampler_exhausted_on_a_problem_is_a_row_not_the_end_of_the_job(tmp_path, monkeypatch):
     """The learned sampler gives up on a problem where its draws are (almost) all invalid: that run is not
