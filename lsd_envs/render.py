@@ -139,24 +139,7 @@ def draw_scene(ax, problem: PlanningProblem, samples=None, path=None, title: str
     if scene["kind"] == "spacecraft":
         _draw_spacecraft(ax, problem, scene, samples, path)
     elif scene["kind"] == "chain":
-        chain = scene["chain"]
-        for blo, bhi in boxes:
-            _draw_box3d(ax, blo, bhi)
-        lw = max(1.0, 150 * scene["radius"])
-        if samples is not None and len(samples):
-            tips = chain.forward(np.asarray(samples)[:2000])[:, -1]
-            ax.scatter(tips[:, 0], tips[:, 1], tips[:, 2], s=2, c="tab:green", depthshade=False)
-        if path is not None and len(path) > 1:
-            pos = chain.forward(np.asarray(path))
-            for q in pos[np.linspace(0, len(pos) - 1, 8).round().astype(int)]:
-                ax.plot(q[:, 0], q[:, 1], q[:, 2], color="tab:orange", lw=lw / 2, alpha=0.6)
-            ax.plot(pos[:, -1, 0], pos[:, -1, 1], pos[:, -1, 2], color="tab:orange", lw=1.5)
-        for state, color in ((problem.start, "red"), (problem.goal.center, "blue")):
-            q = chain.forward(state[None])[0]
-            ax.plot(q[:, 0], q[:, 1], q[:, 2], "-o", color=color, lw=lw, ms=2)
-        ax.set_xlim(ws[0, 0], ws[1, 0])
-        ax.set_ylim(ws[0, 1], ws[1, 1])
-        ax.set_zlim(ws[0, 2], ws[1, 2])
+        _draw_chain(ax, problem, scene, ws, boxes, samples, path)
     else:
         for blo, bhi in boxes:
             ax.add_patch(Rectangle((blo[0], blo[1]), bhi[0] - blo[0], bhi[1] - blo[1], color="0.15", zorder=1))
@@ -180,6 +163,42 @@ def draw_scene(ax, problem: PlanningProblem, samples=None, path=None, title: str
     ax.set_yticks([])
     if title:
         ax.set_title(title, fontsize=9)
+
+
+def _draw_chain(ax, problem, scene, ws, boxes, samples, path) -> None:
+    """Boxes, the chain at the start (red) and goal (blue), configurations along ``path`` (orange) and the tip's
+    trajectory; samples as tip positions. On 2-D axes (a grid of pictures, as ``lsd demo`` draws), the x–y
+    projection (boxes as their x–y rectangles)."""
+    chain = scene["chain"]
+    three_d = hasattr(ax, "zaxis")
+    axes_of = (slice(0, 3) if three_d else slice(0, 2))
+    for blo, bhi in boxes:
+        if three_d:
+            _draw_box3d(ax, blo, bhi)
+        else:
+            ax.add_patch(Rectangle((blo[0], blo[1]), bhi[0] - blo[0], bhi[1] - blo[1], color="0.15", alpha=0.35,
+                                   zorder=1))
+    lw = max(1.0, 150 * scene["radius"])
+    if samples is not None and len(samples):
+        tips = chain.forward(np.asarray(samples)[:2000])[:, -1]
+        if three_d:
+            ax.scatter(tips[:, 0], tips[:, 1], tips[:, 2], s=2, c="tab:green", depthshade=False)
+        else:
+            ax.scatter(tips[:, 0], tips[:, 1], s=2, c="tab:green", zorder=2, linewidths=0)
+    if path is not None and len(path) > 1:
+        pos = chain.forward(np.asarray(path))
+        for q in pos[np.linspace(0, len(pos) - 1, 8).round().astype(int)]:
+            ax.plot(*q[:, axes_of].T, color="tab:orange", lw=lw / 2, alpha=0.6)
+        ax.plot(*pos[:, -1, axes_of].T, color="tab:orange", lw=1.5)
+    for state, color in ((problem.start, "red"), (problem.goal.center, "blue")):
+        q = chain.forward(state[None])[0]
+        ax.plot(*q[:, axes_of].T, "-o", color=color, lw=lw, ms=2)
+    ax.set_xlim(ws[0, 0], ws[1, 0])
+    ax.set_ylim(ws[0, 1], ws[1, 1])
+    if three_d:
+        ax.set_zlim(ws[0, 2], ws[1, 2])
+    else:
+        ax.set_aspect("equal")
 
 
 def _draw_robot(ax, arms, state, color, lw=1.5):

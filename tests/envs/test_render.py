@@ -63,3 +63,23 @@ def test_frames_files_and_user_axes(spec, tmp_path):
     fig_, ax_ = new_axes(problem, size=100)
     assert fig_.canvas.get_width_height() == (100, 100)
     assert matplotlib.get_backend() == backend
+
+
+@pytest.mark.parametrize("env_id", ["lsd/Chain8-v0", "lsd/Spacecraft-v0", "lsd/MultiRobot3-v0"])
+def test_scene_systems_draw_on_3d_and_on_plain_2d_axes(env_id):
+    """``lsd demo`` draws every shipped system on a grid of 2-D axes: the 3-D scenes fall back to their x–y
+    projection there, and both kinds of axes get the obstacles and the start and goal drawn."""
+    import gymnasium as gym
+
+    env = gym.make(env_id)
+    env.reset(seed=3)
+    problem = env.unwrapped.problem
+    path = np.stack([problem.start, problem.goal.center])
+    samples = np.stack([problem.start] * 5)
+    for three_d in (True, False):
+        fig = Figure()
+        ax = fig.add_subplot(111, projection="3d") if three_d else fig.add_subplot(111)
+        draw_problem(ax, problem, samples=samples, path=path)
+        assert len(ax.lines) >= 2  # start and goal at least
+        if not three_d and env_id != "lsd/MultiRobot3-v0":
+            assert ax.get_aspect() == 1.0
