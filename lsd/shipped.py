@@ -3,7 +3,7 @@
 Example:
     >>> from lsd.shipped import SHIPPED, shipped_model_dir
     >>> sorted(SHIPPED)
-    ['geometric2d', 'multirobot3', 'narrow_passage', 'spacecraft']
+    ['chain8', 'geometric2d', 'multirobot3', 'narrow_passage', 'spacecraft']
     >>> (shipped_model_dir("geometric2d") / "config.json").is_file()
     True
 """
@@ -19,10 +19,11 @@ __all__ = ["EXPERIMENT_MODELS", "MODELS", "SHIPPED", "shipped_models_dir", "ship
 
 #: shipped model folder name -> the env id it was trained for
 SHIPPED = {"geometric2d": "lsd/Geometric2D-v0", "narrow_passage": "lsd/NarrowPassage-v0",
-           "multirobot3": "lsd/MultiRobot3-v0", "spacecraft": "lsd/Spacecraft-v0"}
+           "multirobot3": "lsd/MultiRobot3-v0", "spacecraft": "lsd/Spacecraft-v0", "chain8": "lsd/Chain8-v0"}
 
 #: models shipped for one experiment only (not in ``lsd demo``): name -> env id
-EXPERIMENT_MODELS = {"narrow_passage_single": "lsd/NarrowPassage-v0", "narrow_passage_dependent": "lsd/NarrowPassage-v0"}
+EXPERIMENT_MODELS = {"narrow_passage_single": "lsd/NarrowPassage-v0", "narrow_passage_dependent": "lsd/NarrowPassage-v0",
+                     **{f"multirobot3_round{i}": "lsd/MultiRobot3-v0" for i in range(3)}}
 
 #: every shipped model: name -> env id
 MODELS = {**SHIPPED, **EXPERIMENT_MODELS}

@@ -129,6 +129,10 @@ class ChainEnv(PlanningEnv):
         return self.world.to_dict()
 
     def conditioning_vector(self) -> np.ndarray:
-        """y = [start (8), goal (8), voxel occupancy (11³ = 1331, x-major, 1 = free)] as float32 (1347 values)."""
+        """y = [start (8), goal (8), voxel occupancy (11³ = 1331, x-major, 1 = free)] as float32 (1347 values).
+
+        The shipped ``chain8`` model reads all of it: start and goal directly, the voxel grid through a small
+        3-D CNN (``lsd train --grid-cnn``; an MLP on the raw 1331 voxels memorized its 800 training problems).
+        """
         c = self.problem.conditioning
         return np.concatenate([c["start"], c["goal"], c["occupancy"].ravel()]).astype(np.float32)
