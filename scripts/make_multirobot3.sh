@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# The MultiRobot3 model (lsd/models/multirobot3) and a Chain8 model (data/models/chain8) at a 2-core budget, and their
-# held-out figures. Run from the repository root in an environment with the project installed.
+# The MultiRobot3 models (lsd/models/multirobot3, rounds 0-2 as multirobot3_round0..2) and the Chain8 model (lsd/models/chain8) at a
+# 2-core budget, and their held-out figures. Run from the repository root in an environment with the project installed.
 # MultiRobot3 follows the paper's iterative retraining (at a 2-core budget; see RESULTS section 8):
 # round 0 learns from uniform-sampling FMT* solutions, rounds 1-3 plan their demonstrations with the previous
 # round's learned:0.5 mixture on the same seeds (their costs compare problem by problem: benchmarks/demo_rounds.py).
@@ -30,49 +30,24 @@ done
 # --- Chain8: one round, 800 problems, one uniform FMT* run at N = 1000
 lsd generate --env lsd/Chain8-v0 --problems 800 --shard-size 50 --out data/chain8 --samples 1000 --runs 1 \
     --workers "$WORKERS" --no-progress
-# 600 steps: the held-out loss is lowest near step 500 and rises after (800 problems, 1347-D conditioning)
-lsd train --env lsd/Chain8-v0 --data data/chain8 --out data/models/chain8 --steps 600 --lr 1e-3 --beta 1e-2 \
-    --threads 1 --no-progress
+# the voxel grid through a small 3-D CNN (--grid-cnn): an MLP on the raw 1331 voxels memorized the 640 training
+# problems (held-out loss best 0.565 at step 400, rising after); the CNN's held-out loss is flat at 0.253-0.256
+# from step 750 to 2000 (RESULTS section 8)
+lsd train --env lsd/Chain8-v0 --data data/chain8 --out data/models/chain8 --steps 2000 --lr 1e-3 --beta 1e-2 \
+    --grid-cnn --threads 1 --log-every 250 --no-progress
 
-# ship (the model and its training record; checkpoints are not shipped)
-for pair in multirobot3:mr3_r3:mr3_r3; do  # chain8 is not shipped (RESULTS section 8)
+# ship (the models and their training records; checkpoints are not shipped): round 3 as multirobot3, rounds 0-2 for
+# the iterative-retraining experiment, and the chain
+for pair in multirobot3:mr3_r3:mr3_r3 multirobot3_round0:mr3_r0:mr3_r0 multirobot3_round1:mr3_r1:mr3_r1 \
+            multirobot3_round2:mr3_r2:mr3_r2 chain8:chain8:chain8; do
     IFS=: read -r name model data <<< "$pair"
     rm -rf "lsd/models/$name" && mkdir -p "lsd/models/$name"
     cp "data/models/$model"/{model.safetensors,config.json,training.json} "lsd/models/$name/"
     cp "data/$data/manifest.json" "lsd/models/$name/data_manifest.json"
 done
 
-# the rounds' demonstration costs, and 100 held-out problems against uniform and hybrid sampling
+# the rounds' demonstration costs (RESULTS section 8)
 python benchmarks/demo_rounds.py data/mr3_r0 data/mr3_r1 data/mr3_r2 data/mr3_r3
-# round 1's first held-out figures (N <= 1000; benchmarks/results/learned/multirobot3, RESULTS section 8)
-lsd evaluate --env lsd/MultiRobot3-v0 --model data/models/mr3_r1 --samplers uniform,hybrid,learned:0.5,learned:0.9 \
-    --first-seed 100000 --problems 100 --samples 100,200,500,1000 --workers "$WORKERS" --quiet \
-    --out benchmarks/results/learned/multirobot3
-# round by round on the same 100 held-out problems, N up to 2000 (uniform also at 5000): uniform and hybrid do not
-# use the model and every run's seed depends only on the problem and the budget's index, so they run once and the
-# learned samplers once per round; then one table, each run's cost divided by the best any run found for that problem
-lsd evaluate --env lsd/MultiRobot3-v0 --samplers uniform,hybrid --first-seed 100000 --problems 100 \
-    --samples 100,200,500,1000,2000 --workers "$WORKERS" --quiet --out data/mr3_eval_uh
-lsd evaluate --env lsd/MultiRobot3-v0 --samplers uniform --first-seed 100000 --problems 100 \
-    --samples 5000 --workers "$WORKERS" --quiet --out data/mr3_eval_u5000
-for round in 1 2 3; do
-    lsd evaluate --env lsd/MultiRobot3-v0 --model "data/models/mr3_r$round" --samplers learned:0.5,learned:0.9 \
-        --first-seed 100000 --problems 100 --samples 100,200,500,1000,2000 --workers "$WORKERS" --quiet \
-        --out "data/mr3_eval_r$round"
-done
-python - <<'PY'
-from pathlib import Path
-from lsd.results import add_normalized_cost, read_results, summary_markdown, write_results
-rows = []
-for tag, folder in [("", "uh"), ("", "u5000"), ("r1 ", "r1"), ("r2 ", "r2"), ("r3 ", "r3")]:
-    for row in read_results(Path(f"data/mr3_eval_{folder}/results.csv")):
-        row["sampler"] = tag + row["sampler"]
-        rows.append(row)
-add_normalized_cost(rows)
-Path("data/mr3_eval_all").mkdir(exist_ok=True)
-write_results(Path("data/mr3_eval_all/results.csv"), rows)
-print(summary_markdown(rows))
-PY
-lsd evaluate --env lsd/Chain8-v0 --model data/models/chain8 --samplers uniform,hybrid,learned:0.5,learned:0.9 \
-    --first-seed 100000 --problems 100 --samples 50,100,200,500,1000 --workers "$WORKERS" --quiet \
-    --out benchmarks/results/learned/chain8
+# the held-out figures: every round against uniform (to N = 5000) and hybrid, and the chain (docs/experiments/)
+lsd experiment iterative-retraining --out docs/experiments/iterative-retraining --workers "$WORKERS"
+lsd experiment chain --out docs/experiments/chain --workers "$WORKERS"
