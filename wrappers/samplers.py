@@ -32,7 +32,8 @@ from planners.errors import InvalidInput, ModelFileError
 from planners.samplers import MixtureSampler
 from planners.samplers.registry import SAMPLERS
 
-__all__ = ["SamplerSpec", "cached_model", "check_model_dir", "check_model_for_env", "make_sampler", "set_decoder_threads"]
+__all__ = ["SamplerSpec", "cached_model", "check_model_dir", "check_model_for_env", "files_stamp", "make_sampler",
+           "set_decoder_threads"]
 
 #: spec kinds beyond the torch-free registry
 _LEARNED = "learned"
