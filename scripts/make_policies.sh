@@ -10,7 +10,7 @@ set -euo pipefail
 LSD=${LSD:-lsd}
 RUNS=${RUNS:-runs/rl}
 DEST=${DEST:-lsd/models/policies}
-STEPS_GEO=${STEPS_GEO:-25000}
+STEPS_GEO=${STEPS_GEO:-150000}
 STEPS_GAP=${STEPS_GAP:-15000}
 STEPS_NP=${STEPS_NP:-5000}
 
@@ -23,7 +23,11 @@ train() {  # name env steps [extra flags...]
   cp "$RUNS/$name"/{policy.safetensors,config.json,learning_curve.csv,learning_curve.png} "$DEST/$name/"
 }
 
-train geometric2d lsd/Geometric2D-v0 "$STEPS_GEO" &
+# Geometric2D: a collision costs 5 steps (collision_penalty 5) instead of 1, so grazing a cube is no shortcut;
+# the shipped policy is the best validated (50k steps; the run was stopped at 118k, validation flat at 0.52-0.60
+# from 55k on: benchmarks/RESULTS.md section 7)
+train geometric2d lsd/Geometric2D-v0 "$STEPS_GEO" \
+  --env-kwargs '{"reward_type": "sparse", "collision": "stay", "rays": true, "collision_penalty": 5}' &
 train narrow_gap2d lsd/NarrowGap2D-v0 "$STEPS_GAP" &
 wait
 train narrow_passage lsd/NarrowPassage-v0 "$STEPS_NP"
