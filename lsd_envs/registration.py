@@ -1,6 +1,7 @@
 """Registration of every lsd environment with Gymnasium (string entry points, versioned ids).
 
-A new env is one line in :data:`ENVS`. Every id is registered with
+A new env is one line in :data:`ENVS`. :data:`ENV_FAMILIES` declares which ids a
+learned model may carry over between (:func:`same_family`). Every id is registered with
 :data:`ADDITIONAL_WRAPPERS`, which ``gym.make`` applies outside ``TimeLimit``:
 :class:`~lsd_envs.envs.goal.ForwardComputeReward` makes ``compute_reward``
 reachable on the env ``gym.make`` returns (for stable-baselines3's goal-env
@@ -13,6 +14,11 @@ Example:
     True
     >>> [w.name for w in gym.spec("lsd/Geometric2D-v0").additional_wrappers]
     ['ForwardComputeReward']
+    >>> from lsd_envs.registration import env_family, same_family
+    >>> env_family("lsd/MazeHigh-v0"), same_family("lsd/MazeLow-v0", "lsd/MazeHigh-v0")
+    ('maze', True)
+    >>> same_family("lsd/MazeLow-v0", "lsd/NarrowPassage-v0"), same_family("lsd/Geometric2D-v0", "lsd/Geometric2D-v0")
+    (False, True)
 """
 
 from __future__ import annotations
@@ -40,6 +46,8 @@ ENVS: dict[str, tuple[str, dict, int, str]] = {
                           "2-D double integrator (4-D state) in a random maze, (n, m) = (4, 2)"),
     "lsd/MazeHigh-v0": ("lsd_envs.envs.maze:MazeEnv", {"complexity": "high"}, 200,
                         "2-D double integrator (4-D state) in a random maze, (n, m) = (6, 4)"),
+    "lsd/MazeMixed-v0": ("lsd_envs.envs.maze:MazeEnv", {"complexity": "mixed"}, 200,
+                         "2-D double integrator (4-D state) in a random maze of low, medium or high complexity"),
     "lsd/Chain8-v0": ("lsd_envs.envs.chain:ChainEnv", {}, 200,
                       "8-DoF kinematic chain (capsule links, python-fcl) among 10 random cubes in [0,1]^3"),
     "lsd/MultiRobot3-v0": ("lsd_envs.envs.multirobot:MultiRobotEnv", {}, 200,
@@ -47,6 +55,28 @@ ENVS: dict[str, tuple[str, dict, int, str]] = {
     "lsd/Spacecraft-v0": ("lsd_envs.envs.spacecraft:SpacecraftEnv", {}, 200,
                           "12-D debris recovery: double-integrator cube with two 3-DoF arms among 20 asteroids"),
 }
+
+
+#: families of ids whose problems differ only in how they are drawn: the same robot, state space and
+#: bounds, connection model and conditioning layout (name -> ids). A model trained on one member may
+#: sample for the others (the paper's maze generalization, Fig. 13); ``tests/envs/test_registry.py``
+#: checks that members agree on all of that.
+ENV_FAMILIES: dict[str, tuple[str, ...]] = {
+    "maze": ("lsd/MazeLow-v0", "lsd/MazeMedium-v0", "lsd/MazeHigh-v0", "lsd/MazeMixed-v0"),
+}
+
+
+def env_family(env_id: str) -> str | None:
+    """The name of the family ``env_id`` belongs to (:data:`ENV_FAMILIES`), or None."""
+    return next((name for name, ids in ENV_FAMILIES.items() if env_id in ids), None)
+
+
+def same_family(trained_for: str, env_id: str) -> bool:
+    """Whether a model trained for ``trained_for`` may sample for ``env_id``: the same id, or one family."""
+    if trained_for == env_id:
+        return True
+    family = env_family(trained_for)
+    return family is not None and family == env_family(env_id)
 
 
 #: wrappers ``gym.make`` puts around every lsd env, outside ``TimeLimit`` (string entry points)

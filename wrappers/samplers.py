@@ -12,6 +12,8 @@ Spec grammar (as ``lsd evaluate --samplers`` and ``lsd generate --sampler`` spel
 
 :func:`check_model_for_env` is the one compatibility check between a model and an
 env (env id, conditioning size, state dimension); every loader of a model calls it.
+A model trained for one id samples for another only within one declared family
+(:data:`lsd_envs.registration.ENV_FAMILIES`: the maze complexities).
 
 Example:
     >>> from planners.core import box_world_problem
@@ -28,6 +30,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+from lsd_envs.registration import ENV_FAMILIES, env_family, same_family
 from planners.errors import InvalidInput, ModelFileError
 from planners.samplers import MixtureSampler
 from planners.samplers.registry import SAMPLERS
@@ -133,8 +136,10 @@ def set_decoder_threads(threads: int | None) -> None:
 def check_model_for_env(model, env, metadata: dict | None = None, source: str = "the model") -> None:
     """Raise :class:`ModelFileError` unless ``model`` can sample for ``env``'s problems.
 
-    The env id is always checked; the conditioning size and state dimension once
-    the env has a problem (after ``reset``).
+    The env id is always checked: the model's own id, or one of its family
+    (:func:`lsd_envs.registration.same_family`: a maze model on another maze
+    complexity); the conditioning size and state dimension once the env has a
+    problem (after ``reset``).
 
     Args:
         model: a CVAE (anything with ``x_dim`` and ``y_dim``).
@@ -144,8 +149,10 @@ def check_model_for_env(model, env, metadata: dict | None = None, source: str = 
     """
     env_id = env.spec.id if getattr(env, "spec", None) is not None else None
     trained_for = (metadata or {}).get("env_id")
-    if trained_for and env_id and trained_for != env_id:
-        raise ModelFileError(f"{source}: a model for {trained_for}, not for {env_id}")
+    if trained_for and env_id and not same_family(trained_for, env_id):
+        family = env_family(trained_for)
+        within = f" (it carries over to its family only: {', '.join(ENV_FAMILIES[family])})" if family else ""
+        raise ModelFileError(f"{source}: a model for {trained_for}, not for {env_id}{within}")
     base = env.unwrapped
     if getattr(base, "problem", None) is None:
         return

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from lsd_envs.envs.double_integrator import DoubleIntegratorEnv
-from lsd_envs.worlds.maze import MAZE_COMPLEXITY, MazeSpec, maze_world
+from lsd_envs.worlds.maze import MAZE_COMPLEXITY, MAZE_MIXED, MazeSpec, maze_world
 from planners.errors import InvalidInput
 
 
@@ -17,7 +17,9 @@ class MazeEnv(DoubleIntegratorEnv):
     ``m`` steps of two cells in random directions (a step into an occupied cell is
     not taken); the outer ring of cells is discarded and the inner 9 × 9 cells map
     onto [0, 1]², each occupied cell a square box of side 1/9. ``complexity`` sets
-    ``(n, m)``: "low" (2, 2), "medium" (4, 2), "high" (6, 4). Each ``reset`` draws
+    ``(n, m)``: "low" (2, 2), "medium" (4, 2), "high" (6, 4); "mixed" draws one of
+    the three per ``reset`` with equal probability (from the reset's seed; the
+    paper's *All* training set; ``env.unwrapped.world.complexity`` is the one drawn). Each ``reset`` draws
     a maze, start and goal states (positions 0.05 clear of walls and bounds, at
     least 0.5 apart and in the same connected free region, so every problem has a
     solution; velocities uniform in [−0.25, 0.25]²) and a box goal region
@@ -63,9 +65,9 @@ class MazeEnv(DoubleIntegratorEnv):
 
     ## Arguments
 
-    ``gym.make("lsd/MazeLow-v0")``, ``"lsd/MazeMedium-v0"``, ``"lsd/MazeHigh-v0"``
-    (``render_mode="rgb_array"`` for pictures); ``complexity`` ("low", "medium",
-    "high"), ``goal_tolerance``, ``speed``, ``clearance``,
+    ``gym.make("lsd/MazeLow-v0")``, ``"lsd/MazeMedium-v0"``, ``"lsd/MazeHigh-v0"``,
+    ``"lsd/MazeMixed-v0"`` (``render_mode="rgb_array"`` for pictures); ``complexity``
+    ("low", "medium", "high", "mixed"), ``goal_tolerance``, ``speed``, ``clearance``,
     ``min_start_goal_distance``, ``resolution``, ``dt``, ``max_accel``,
     ``collision_penalty``, ``goal_bonus``; RL-ready: ``reward_type``, ``collision``,
     ``rays``, ``shaping_gamma`` (:class:`~lsd_envs.envs.base.PlanningEnv`) and ``goal``
@@ -75,7 +77,7 @@ class MazeEnv(DoubleIntegratorEnv):
 
     ## Version History
 
-    * v0: initial version.
+    * v0: initial version (``lsd/MazeMixed-v0`` added later, at v0: the other ids are unchanged).
 
     Example:
         >>> import gymnasium as gym
@@ -88,14 +90,17 @@ class MazeEnv(DoubleIntegratorEnv):
         (129,)
         >>> env.unwrapped.problem_dict()["maze"]["complexity"]
         'high'
+        >>> mixed = gym.make("lsd/MazeMixed-v0")
+        >>> sorted({(mixed.reset(seed=s), mixed.unwrapped.world.complexity)[1] for s in range(20)})
+        ['high', 'low', 'medium']
     """
 
     spec_type = MazeSpec
     world_entries = {"cells": 81}
 
     def __init__(self, render_mode: str | None = None, complexity: str = "low", **kwargs):
-        if complexity not in MAZE_COMPLEXITY:
-            raise InvalidInput("complexity", f"one of {list(MAZE_COMPLEXITY)}", complexity)
+        if complexity not in (*MAZE_COMPLEXITY, MAZE_MIXED):
+            raise InvalidInput("complexity", f"one of {[*MAZE_COMPLEXITY, MAZE_MIXED]}", complexity)
         self.complexity = complexity
         super().__init__(render_mode, **kwargs)
 

@@ -12,7 +12,10 @@ is occupied or off the grid is not taken (it still counts as one of the ``m``),
 so obstacles never reach the outer ring. That ring is then discarded: the inner
 9 × 9 cells (indices 1..9) map onto ``[0, 1]²``, cell ``(ix, iy)`` becoming the
 closed square box ``[(ix − 1)/9, ix/9] × [(iy − 1)/9, iy/9]``. Complexities
-``(n, m)``: low (2, 2), medium (4, 2), high (6, 4).
+``(n, m)``: low (2, 2), medium (4, 2), high (6, 4). ``"mixed"`` (:data:`MAZE_MIXED`)
+first draws one of the three with equal probability from the same generator, then
+that complexity's maze (the paper's *All* training set: "problems drawn with equal
+probability from each class"); the spec records the complexity drawn.
 
 Start and goal are drawn as for every double-integrator world, and also in the
 same 4-connected component of free cells (:func:`maze_components`): the
@@ -34,6 +37,8 @@ Example:
     (4, 'MazeHigh')
     >>> MazeSpec.from_dict(spec.to_dict()).to_dict() == spec.to_dict()
     True
+    >>> sorted({maze_world(seed, "mixed").complexity for seed in range(20)})
+    ['high', 'low', 'medium']
 """
 
 from __future__ import annotations
@@ -58,6 +63,8 @@ from planners.errors import InvalidInput, ProblemFileError
 
 MAZE_SIZE = 11
 MAZE_COMPLEXITY = {"low": (2, 2), "medium": (4, 2), "high": (6, 4)}
+#: the complexity that draws one of :data:`MAZE_COMPLEXITY` per problem, with equal probability
+MAZE_MIXED = "mixed"
 
 
 def random_maze(rng: RngLike = None, n: int = 2, m: int = 2, size: int = MAZE_SIZE) -> np.ndarray:
@@ -195,10 +202,12 @@ class MazeSpec(DoubleIntegratorWorld):
 def maze_world(rng: RngLike = None, complexity: str = "low", *, goal_tolerance=None, clearance: float = 0.05,
                min_start_goal_distance: float = 0.5, speed: float = 0.25,
                resolution: float = DEFAULT_RESOLUTION) -> MazeSpec:
-    """Draw a maze problem of a complexity ("low", "medium", "high"); see the module docstring."""
-    if complexity not in MAZE_COMPLEXITY:
-        raise InvalidInput("complexity", f"one of {list(MAZE_COMPLEXITY)}", complexity)
+    """Draw a maze problem of a complexity ("low", "medium", "high", or "mixed"); see the module docstring."""
+    if complexity not in (*MAZE_COMPLEXITY, MAZE_MIXED):
+        raise InvalidInput("complexity", f"one of {[*MAZE_COMPLEXITY, MAZE_MIXED]}", complexity)
     gen = as_generator(rng)
+    if complexity == MAZE_MIXED:
+        complexity = list(MAZE_COMPLEXITY)[int(gen.integers(len(MAZE_COMPLEXITY)))]
     n, m = MAZE_COMPLEXITY[complexity]
     tol = default_tolerance(2) if goal_tolerance is None else goal_tolerance_vector(goal_tolerance, 2)
     grid = random_maze(gen, n, m)

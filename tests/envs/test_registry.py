@@ -8,7 +8,7 @@ import pytest
 from gymnasium.utils.env_checker import check_env
 
 import lsd_envs  # noqa: F401
-from lsd_envs.registration import ENVS
+from lsd_envs.registration import ENV_FAMILIES, ENVS, env_family, same_family
 from lsd_envs.worlds.problem_io import planning_problem_from_dict
 
 IDS = sorted(ENVS)
@@ -92,3 +92,30 @@ def test_conditioning_and_problem_dict(env_id):
     assert y.ndim == 1 and np.all(np.isfinite(y))
     problem = planning_problem_from_dict(env.unwrapped.problem_dict())
     assert np.array_equal(problem.start, env.unwrapped.problem.start)
+
+
+@pytest.mark.parametrize("family", sorted(ENV_FAMILIES))
+def test_env_family_members_share_space_connection_and_conditioning_layout(family):
+    """What lets a model trained on one member sample for another (wrappers.samplers.check_model_for_env)."""
+    ids = ENV_FAMILIES[family]
+    assert len(ids) >= 2 and all(env_id in ENVS for env_id in ids)
+    assert all(env_family(env_id) == family for env_id in ids)
+    layouts = []
+    for env_id in ids:
+        env = gym.make(env_id)
+        env.reset(seed=0)
+        base = env.unwrapped
+        p = base.problem
+        layouts.append((p.dim, p.space.low.tolist(), p.space.high.tolist(), type(p.connection).__name__,
+                        base.conditioning_vector().shape, sorted(p.conditioning), env.observation_space,
+                        env.action_space))
+    assert all(layout == layouts[0] for layout in layouts[1:]), layouts
+
+
+def test_same_family_is_the_id_or_a_declared_family():
+    assert same_family("lsd/MazeLow-v0", "lsd/MazeHigh-v0") and same_family("lsd/MazeMixed-v0", "lsd/MazeMedium-v0")
+    assert same_family("lsd/Geometric2D-v0", "lsd/Geometric2D-v0")
+    assert not same_family("lsd/Geometric2D-v0", "lsd/Geometric3D-v0")
+    assert not same_family("lsd/MazeLow-v0", "lsd/NarrowPassage-v0") and env_family("lsd/NarrowPassage-v0") is None
+    assert sum(env_id in ids for ids in ENV_FAMILIES.values() for env_id in ENVS) == len(
+        {env_id for ids in ENV_FAMILIES.values() for env_id in ids})  # no id in two families

@@ -62,6 +62,25 @@ def test_model_directory_for_another_env_is_refused(tmp_path):
         LearnedSampling(gym.make("lsd/Geometric2D-v0"), str(tmp_path / "m"))
 
 
+def test_a_maze_model_samples_on_every_maze_complexity_and_nowhere_else(tmp_path):
+    """The maze family (lsd_envs.registration.ENV_FAMILIES): one state space and conditioning layout."""
+    import torch
+
+    torch.manual_seed(0)
+    model = CVAE(x_dim=4, y_dim=129, latent_dim=2, hidden=(8,))
+    env = gym.make("lsd/MazeLow-v0")
+    ys = np.array([(env.reset(seed=s), env.unwrapped.conditioning_vector())[1] for s in range(20)])
+    model.fit_normalization(np.random.default_rng(0).random((20, 4)), ys)
+    save_model(model, tmp_path / "m", {"env_id": "lsd/MazeLow-v0"})
+    for env_id in ("lsd/MazeLow-v0", "lsd/MazeMedium-v0", "lsd/MazeHigh-v0", "lsd/MazeMixed-v0"):
+        wrapped = LearnedSampling(gym.make(env_id), str(tmp_path / "m"))
+        wrapped.reset(seed=100_000)
+        assert wrapped.get_wrapper_attr("sampler")(seed=0).sample(20).shape == (20, 4)
+    with pytest.raises(ModelFileError, match="a model for lsd/MazeLow-v0, not for lsd/NarrowPassage-v0 "
+                                             r"\(it carries over to its family only: lsd/MazeLow-v0, "):
+        LearnedSampling(gym.make("lsd/NarrowPassage-v0"), str(tmp_path / "m"))
+
+
 def test_planning_stats_records_planners_and_rl():
     env = PlanningStats(LearnedSampling(gym.make("lsd/Geometric2D-v0"), SpreadModel()))
     check_env(env, skip_render_check=True)
