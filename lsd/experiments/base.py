@@ -37,7 +37,7 @@ import numpy as np
 from lsd.evaluate import EvalConfig, run_evaluation
 from lsd.outputs import check_output_dir
 from lsd.plots import plot_convergence
-from lsd.results import COLUMNS
+from lsd.results import COLUMNS, add_normalized_cost
 from lsd.shipped import MODELS, shipped_model_dir
 from planners.core.files import atomic_write_bytes
 from planners.errors import InvalidInput
@@ -115,6 +115,11 @@ class Experiment:
         runs: the evaluations.
         claims: the claims checked.
         figures: extra figures: ``(out, rows by run, quick) -> [written paths]``.
+        notes: lines added below the commands in ``claims.md``.
+        cost_groups: groups of runs on the same env and held-out problems whose ``normalized_cost`` shares one
+            reference, the best cost any run of the group found for the problem (``results.csv`` then compares
+            across those runs); a run in no group is normalized by its own best, as ``lsd evaluate`` does.
+        tables: extra Markdown for ``claims.md`` below the claims (tables of the paper's figure), from the rows.
     """
 
     name: str
@@ -124,6 +129,8 @@ class Experiment:
     claims: tuple[Claim, ...] = ()
     figures: Callable[[Path, dict[str, list[dict]], bool], list[Path]] | None = None
     notes: tuple[str, ...] = field(default=())
+    cost_groups: tuple[tuple[str, ...], ...] = ()
+    tables: Callable[[dict[str, list[dict]]], str] | None = None
 
 
 def _write_rows(path: Path, rows_by_run: dict[str, list[dict]]) -> None:
@@ -169,6 +176,8 @@ def run_experiment(experiment: Experiment, out, *, quick: bool = False, workers:
         config = run.config(out, quick, workers)
         commands.append((run, run.command(config)))
         rows_by_run[run.name] = run_evaluation(config, progress=progress, overwrite=overwrite)
+    for group in experiment.cost_groups:
+        add_normalized_cost([row for name in group for row in rows_by_run[name]])
     _write_rows(out / "results.csv", rows_by_run)
     figures = []
     for name, rows in rows_by_run.items():
@@ -178,11 +187,11 @@ def run_experiment(experiment: Experiment, out, *, quick: bool = False, workers:
     if experiment.figures is not None:
         figures += experiment.figures(out, rows_by_run, quick)
     claims = [(claim, *claim.measure(rows_by_run)) for claim in experiment.claims]
-    (out / "claims.md").write_text(claims_markdown(experiment, claims, commands, quick))
+    (out / "claims.md").write_text(claims_markdown(experiment, claims, commands, quick, rows_by_run))
     return {"rows": rows_by_run, "claims": [(c.text, fig, ok) for c, fig, ok in claims], "figures": figures}
 
 
-def claims_markdown(experiment: Experiment, claims, commands, quick: bool) -> str:
+def claims_markdown(experiment: Experiment, claims, commands, quick: bool, rows_by_run=None) -> str:
     """The claims table with the commands that produced the rows and the models' hashes."""
     problems = sorted({(r.env_id, r.quick_problems if quick else r.problems) for r, _ in commands})
     lines = [f"# {experiment.name} (paper {experiment.figure})", "", experiment.summary, "",
@@ -192,6 +201,8 @@ def claims_markdown(experiment: Experiment, claims, commands, quick: bool) -> st
              "| claim (paper) | measured here | verdict |", "|---|---|---|"]
     for claim, figure, verdict in claims:
         lines.append(f"| {claim.text} | {figure} | {_verdict(verdict)} |")
+    if experiment.tables is not None:
+        lines += ["", experiment.tables(rows_by_run).rstrip("\n")]
     lines += ["", "Commands (one per run; `lsd experiment` runs them all):", ""]
     for run, command in commands:
         lines.append(f"- `{run.name}`: `{command}` — model {_model_hash(run.model)}")
