@@ -74,6 +74,7 @@ class EvalConfig:
         rl: RL policy folders and reference controllers (``controller:straight``,
             ``controller:random``): one rollout row per problem each (:mod:`lsd.rl.evaluation`);
             ``rl-rollouts:λ`` rolls out the first policy folder.
+        plots: write ``convergence.png`` (how the results are shown, not part of the record).
     """
 
     env_id: str
@@ -90,6 +91,7 @@ class EvalConfig:
     env_kwargs: dict = field(default_factory=dict)
     torch_threads: int = 1
     rl: list[str] = field(default_factory=list)
+    plots: bool = True
 
     def __post_init__(self) -> None:
         if self.env_id not in ENVS:
@@ -132,7 +134,7 @@ class EvalConfig:
 
     def record(self) -> dict:
         """What defines the evaluation's results (``eval_config.json``): everything but where and how fast."""
-        return {k: v for k, v in asdict(self).items() if k not in ("workers", "out", "torch_threads")
+        return {k: v for k, v in asdict(self).items() if k not in ("workers", "out", "torch_threads", "plots")
                 and not (k == "rl" and not v)}
 
 
@@ -310,6 +312,7 @@ def _evaluate(config: EvalConfig, specs, out: Path, parts: Path, progress: bool,
     add_normalized_cost(rows)
     write_results(out / "results.csv", rows)
     (out / "summary.md").write_text(summary_markdown(rows, config))
-    plot_convergence(rows, out / "convergence.png",
-                     title=f"{config.env_id}, {config.planner.upper()}*, {count} problems")
+    if config.plots:
+        plot_convergence(rows, out / "convergence.png",
+                         title=f"{config.env_id}, {config.planner.upper()}*, {count} problems")
     return rows

@@ -79,7 +79,8 @@ class Run:
         return EvalConfig(env_id=self.env_id, samplers=list(self.samplers),
                           budgets=list(self.quick_budgets if quick else self.budgets),
                           problems=self.quick_problems if quick else self.problems, planner=self.planner,
-                          first_seed=EVALUATION_SEED, model=model, workers=workers, out=str(out / "runs" / self.name))
+                          first_seed=EVALUATION_SEED, model=model, workers=workers, out=str(out / "runs" / self.name),
+                          plots=False)  # the experiment draws convergence-<run>.png itself
 
     def command(self, config: EvalConfig) -> str:
         args = ["lsd", "evaluate", "--env", config.env_id, "--planner", config.planner, "--samplers",
@@ -120,6 +121,8 @@ class Experiment:
             reference, the best cost any run of the group found for the problem (``results.csv`` then compares
             across those runs); a run in no group is normalized by its own best, as ``lsd evaluate`` does.
         tables: extra Markdown for ``claims.md`` below the claims (tables of the paper's figure), from the rows.
+        convergence: draw ``convergence-<run>.png`` for each run (off where the paper's figure is a table over
+            many runs of two budgets each, as in the maze experiment).
     """
 
     name: str
@@ -131,6 +134,7 @@ class Experiment:
     notes: tuple[str, ...] = field(default=())
     cost_groups: tuple[tuple[str, ...], ...] = ()
     tables: Callable[[dict[str, list[dict]]], str] | None = None
+    convergence: bool = True
 
 
 def _write_rows(path: Path, rows_by_run: dict[str, list[dict]]) -> None:
@@ -180,7 +184,7 @@ def run_experiment(experiment: Experiment, out, *, quick: bool = False, workers:
         add_normalized_cost([row for name in group for row in rows_by_run[name]])
     _write_rows(out / "results.csv", rows_by_run)
     figures = []
-    for name, rows in rows_by_run.items():
+    for name, rows in rows_by_run.items() if experiment.convergence else ():
         path = out / f"convergence-{name}.png"
         plot_convergence(rows, path, title=f"{experiment.name}: {name}")
         figures.append(path)

@@ -24,9 +24,11 @@ def test_quick_form_writes_results_figures_and_claims(tmp_path, name):
     table = claims.split("| claim (paper) |")[1].split("\n\n")[0]
     assert table.count("\n| ") == len(experiment.claims)  # one row per claim below the header
     assert "quick form" in claims and "lsd evaluate --env" in claims and "sha256" in claims
-    for run in experiment.runs:
+    for run in experiment.runs if experiment.convergence else ():
         assert (out / f"convergence-{run.name}.png").stat().st_size > 1000
-    assert len(list(out.glob("*.png"))) > len(experiment.runs)  # the experiment's own figures too
+    pngs = list(out.glob("*.png"))
+    assert len(pngs) > (len(experiment.runs) if experiment.convergence else 0)  # the experiment's own figures too
+    assert not list((out / "runs").glob("*/convergence.png"))  # drawn once, by the experiment
 
 
 def test_list_names_every_experiment(capsys):
