@@ -2,23 +2,24 @@
 
 :data:`EXPERIMENTS` names each one; :func:`run_experiment` runs it (see
 :mod:`lsd.experiments.base`). Experiments on systems without a shipped model yet
-(maze generalization, chain, iterative retraining) are
-not listed until they have one.
+(chain, iterative retraining) are not listed until they have one.
 
 Example:
     >>> from lsd.experiments import EXPERIMENTS
     >>> list(EXPERIMENTS)
-    ['geometric', 'spacecraft', 'narrow-passage', 'lambda-sweep', 'dependent-sets']
+    ['geometric', 'spacecraft', 'narrow-passage', 'lambda-sweep', 'dependent-sets', 'maze-generalization']
 """
 
 from __future__ import annotations
 
 from lsd.experiments.base import Claim, Experiment, Run, run_experiment, write_index
 from lsd.experiments.dependent import DEPENDENT_SETS
+from lsd.experiments.maze import MAZE_GENERALIZATION
 from lsd.experiments.paper import GEOMETRIC, LAMBDA_SWEEP, NARROW_PASSAGE
 from lsd.experiments.spacecraft import SPACECRAFT
 
 __all__ = ["EXPERIMENTS", "Claim", "Experiment", "Run", "run_experiment", "write_index"]
 
 #: name -> experiment, in the paper's order
-EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in (GEOMETRIC, SPACECRAFT, NARROW_PASSAGE, LAMBDA_SWEEP, DEPENDENT_SETS)}
+EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in (GEOMETRIC, SPACECRAFT, NARROW_PASSAGE, LAMBDA_SWEEP, DEPENDENT_SETS,
+                                                          MAZE_GENERALIZATION)}
