@@ -30,6 +30,9 @@ PINS = {
     ("lsd/MazeMedium-v0", 0): ("9c3b863bb5ae4967", "721c9075f25d914a"),
     ("lsd/MazeMedium-v0", 1): ("f8f971847dfca68e", "ce55fec8c57dfe71"),
     ("lsd/MazeMedium-v0", 7): ("5c2cfc5c2638a427", "590e72dae58ce5f9"),
+    ("lsd/MazeMixed-v0", 0): ("2599dea5cc7c97a9", "81fd98a757b83f0f"),  # high
+    ("lsd/MazeMixed-v0", 1): ("7ab20c0f4da7e923", "4cd4ae1b976f7c39"),  # medium
+    ("lsd/MazeMixed-v0", 7): ("2683ecb72a35d2da", "d07d36f24adbdbf7"),  # high
     ("lsd/NarrowGap2D-v0", 0): ("2862a71deecfdb42", "6b45e0ed49c5a13f"),
     ("lsd/NarrowGap2D-v0", 1): ("5df085836ec7dd1b", "bf159df767dec681"),
     ("lsd/NarrowGap2D-v0", 7): ("0217ebb9504c70cf", "f45e20556040b582"),
