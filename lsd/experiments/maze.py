@@ -158,9 +158,11 @@ def draw_tables(success, cost, budgets, fig: Figure | None = None) -> Figure:
                                         "Greens"),
                                        (axes[1], cost, f"Normalized cost at {budgets[1]} samples", "{:.3f}",
                                         "Reds")):
-        ax.imshow(grid, cmap=cmap, aspect="auto")
+        image = ax.imshow(grid, cmap=cmap, aspect="auto")
         for (i, j), v in np.ndenumerate(grid):
-            ax.text(j, i, "—" if not math.isfinite(v) else fmt.format(v), ha="center", va="center", fontsize=10)
+            dark = math.isfinite(v) and image.norm(v) > 0.6  # white on the dark end of the colour map
+            ax.text(j, i, "—" if not math.isfinite(v) else fmt.format(v), ha="center", va="center", fontsize=10,
+                    color="white" if dark else "black")
         ax.set_xticks(range(grid.shape[1]), _labels())
         ax.set_yticks(range(grid.shape[0]), [t.capitalize() for t in TEST])
         ax.set_xlabel("training complexity")
