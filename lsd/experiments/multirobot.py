@@ -169,8 +169,9 @@ ITERATIVE_RETRAINING = Experiment(
                   "sample complexity", _rounds_improve),
             Claim("after retraining, learned sampling outperforms uniform sampling", _beats_uniform)),
     figures=_figures,
-    notes=("Normalized costs divide by the best any run found for the problem (all rounds and uniform together); "
-           "each run's own `results.csv` rows divide by that run's best.",
+    cost_groups=(("uniform", "uniform-5000", *ROUNDS),),
+    notes=("Normalized costs (claims, figure and `results.csv`) divide by the best any run found for the problem "
+           "(all rounds and uniform together).",
            "The demonstrations' own cost by round (`python benchmarks/demo_rounds.py data/mr3_r0 data/mr3_r1 "
            "data/mr3_r2 data/mr3_r3`, the datasets of `scripts/make_multirobot3.sh`, not part of the repository) is "
            "in benchmarks/RESULTS.md section 8.",
