@@ -29,7 +29,7 @@ from lsd.shipped import shipped_model_dir
 from lsd_envs.render import draw_scene
 from wrappers.samplers import make_sampler
 
-__all__ = ["ITERATIVE_RETRAINING", "ROUND_MODELS", "across_runs"]
+__all__ = ["ITERATIVE_RETRAINING", "ROUND_MODELS", "across_runs", "rounds_figure"]
 
 ENV_ID = "lsd/MultiRobot3-v0"
 BUDGETS = (100, 200, 500, 1000, 2000)
@@ -121,8 +121,12 @@ def _distributions(out: Path, seed: int, n_samples: int) -> Path:
     return path
 
 
-def _convergence(out: Path, rows_by_run) -> Path:
-    """Fig. 15: success and normalized cost (common divisor) against N, each round's learned:0.5 and uniform."""
+def rounds_figure(rows_by_run) -> Figure:
+    """Fig. 15: success and normalized cost (common divisor) against N, each round's learned:0.5 and uniform.
+
+    ``rows_by_run``: the experiment's rows by run name (its ``results.csv`` split on ``run``); drawn without
+    pyplot, so a notebook can show it from the committed results.
+    """
     stats = across_runs(rows_by_run)
     fig = Figure(figsize=(10, 3.8), dpi=100)
     ax_s, ax_c = fig.subplots(1, 2)
@@ -146,8 +150,12 @@ def _convergence(out: Path, rows_by_run) -> Path:
     ax_c.legend(fontsize=8)
     fig.suptitle("MultiRobot3: learned:0.5 by retraining round against uniform and hybrid", fontsize=10)
     fig.tight_layout()
+    return fig
+
+
+def _convergence(out: Path, rows_by_run) -> Path:
     path = Path(out) / "rounds_convergence.png"
-    fig.savefig(path)
+    rounds_figure(rows_by_run).savefig(path)
     return path
 
 
