@@ -15,6 +15,8 @@ from pathlib import Path
 
 import pytest
 
+from lsd.shipped import MODELS
+
 ROOT = Path(__file__).resolve().parents[2]
 
 
@@ -24,10 +26,11 @@ def test_a_regular_install_ships_the_models_and_runs_the_demo(tmp_path):
     build = subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation",
                             "--target", str(site), str(ROOT)], capture_output=True, text=True, timeout=300)
     assert build.returncode == 0, build.stderr
-    assert sorted(p.name for p in (site / "lsd" / "models").iterdir()) == ["geometric2d", "multirobot3", "narrow_passage",
-                                                                           "narrow_passage_dependent",
-                                                                           "narrow_passage_single", "policies",
-                                                                           "spacecraft"]
+    # every model lsd.shipped names (the demo's and the experiments'), and the RL policies' folder
+    assert sorted(p.name for p in (site / "lsd" / "models").iterdir()) == sorted([*MODELS, "policies"])
+    for name in MODELS:
+        assert {"model.safetensors", "config.json", "data_manifest.json"} <= {
+            p.name for p in (site / "lsd" / "models" / name).iterdir()}, name
     for policy in (site / "lsd" / "models" / "policies").iterdir():  # the shipped RL policies (lsd.rl.shipped)
         assert {"policy.safetensors", "config.json"} <= {p.name for p in policy.iterdir()}, policy
     elsewhere = tmp_path / "elsewhere"
