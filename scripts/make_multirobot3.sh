@@ -1,12 +1,12 @@
 #!/usr/bin/env bash
-# The MultiRobot3 models (lsd/models/multirobot3, rounds 0-2 as multirobot3_round0..2) and the Chain8 model (lsd/models/chain8) at a
+# The MultiRobot3 models (lsd/models/multirobot3 = round 0, rounds 1-3 as multirobot3_round1..3) and the Chain8 model (lsd/models/chain8) at a
 # 2-core budget, and their held-out figures. Run from the repository root in an environment with the project installed.
 # MultiRobot3 follows the paper's iterative retraining (at a 2-core budget; see RESULTS section 8):
 # round 0 learns from uniform-sampling FMT* solutions, rounds 1-3 plan their demonstrations with the previous
 # round's learned:0.5 mixture on the same seeds (their costs compare problem by problem: benchmarks/demo_rounds.py).
-# Round 3 is shipped: on the 100 held-out problems it is level with or ahead of round 1 (round 2 is behind),
-# by small margins, and learned sampling still does not beat uniform there (RESULTS section 8).
-# Training seeds 0..1499; validation would use 50000+, evaluation uses 100000+.
+# Round 0 is shipped as multirobot3, chosen on validation seeds (below); learned sampling does not beat uniform
+# on the held-out problems with any round (RESULTS section 8, lsd experiment iterative-retraining).
+# Training seeds 0..1499; validation uses 50000+, evaluation 100000+.
 set -euo pipefail
 WORKERS=${WORKERS:-2}
 TRAIN=(--steps 3000 --lr 1e-3 --beta 1e-2 --threads 1 --no-progress)
@@ -36,10 +36,16 @@ lsd generate --env lsd/Chain8-v0 --problems 800 --shard-size 50 --out data/chain
 lsd train --env lsd/Chain8-v0 --data data/chain8 --out data/models/chain8 --steps 2000 --lr 1e-3 --beta 1e-2 \
     --grid-cnn --threads 1 --log-every 250 --no-progress
 
-# ship (the models and their training records; checkpoints are not shipped): round 3 as multirobot3, rounds 0-2 for
+# choose the shipped round on validation seeds 50000+ (never the evaluation seeds): round 0 solved the most
+# problems and had the lowest mean cost (RESULTS section 8)
+for round in 0 1 2 3; do
+    lsd evaluate --env lsd/MultiRobot3-v0 --model "data/models/mr3_r$round" --samplers learned:0.5 --samples 200,1000 \
+        --problems 50 --first-seed 50000 --workers "$WORKERS" --quiet --out "data/mr3_val_r$round"
+done
+# ship (the models and their training records; checkpoints are not shipped): round 0 as multirobot3, rounds 1-3 for
 # the iterative-retraining experiment, and the chain
-for pair in multirobot3:mr3_r3:mr3_r3 multirobot3_round0:mr3_r0:mr3_r0 multirobot3_round1:mr3_r1:mr3_r1 \
-            multirobot3_round2:mr3_r2:mr3_r2 chain8:chain8:chain8; do
+for pair in multirobot3:mr3_r0:mr3_r0 multirobot3_round1:mr3_r1:mr3_r1 multirobot3_round2:mr3_r2:mr3_r2 \
+            multirobot3_round3:mr3_r3:mr3_r3 chain8:chain8:chain8; do
     IFS=: read -r name model data <<< "$pair"
     rm -rf "lsd/models/$name" && mkdir -p "lsd/models/$name"
     cp "data/models/$model"/{model.safetensors,config.json,training.json} "lsd/models/$name/"

@@ -2,8 +2,9 @@
 
 Round 0's model learns from uniform-sampling FMT* plans; each later round plans its demonstrations with
 the previous round's ``learned:0.5`` mixture on the same training seeds and retrains
-(``scripts/make_multirobot3.sh``). The four models ship (``multirobot3_round0``–``multirobot3_round2``
-for this experiment, round 3 as ``multirobot3``); each is evaluated on the same held-out problems beside
+(``scripts/make_multirobot3.sh``). The four models ship: round 0 as ``multirobot3`` (the one ``lsd demo``
+uses, chosen on validation seeds), rounds 1–3 as ``multirobot3_round1``–``multirobot3_round3`` for this
+experiment; each is evaluated on the same held-out problems beside
 uniform (to N = 5000, the paper's figure) and hybrid sampling. Costs are normalized across all runs (by
 the best any run found for a problem), so the rounds compare with each other and with uniform.
 
@@ -11,7 +12,7 @@ Example:
     >>> from lsd.experiments.multirobot import ITERATIVE_RETRAINING, ROUND_MODELS
     >>> [run.name for run in ITERATIVE_RETRAINING.runs]
     ['uniform', 'uniform-5000', 'round0', 'round1', 'round2', 'round3']
-    >>> ROUND_MODELS[-1]
+    >>> ROUND_MODELS[0]
     'multirobot3'
 """
 
@@ -33,8 +34,8 @@ __all__ = ["ITERATIVE_RETRAINING", "ROUND_MODELS", "across_runs", "rounds_figure
 
 ENV_ID = "lsd/MultiRobot3-v0"
 BUDGETS = (100, 200, 500, 1000, 2000)
-#: the shipped model of each round, round 0 first
-ROUND_MODELS = ("multirobot3_round0", "multirobot3_round1", "multirobot3_round2", "multirobot3")
+#: the shipped model of each round, round 0 first (round 0 is the shipped ``multirobot3``)
+ROUND_MODELS = ("multirobot3", "multirobot3_round1", "multirobot3_round2", "multirobot3_round3")
 ROUNDS = tuple(f"round{i}" for i in range(len(ROUND_MODELS)))
 LEARNED = ("learned:0.5", "learned:0.9")
 #: the budget the round-by-round claim reads (small: where sample placement matters most)
@@ -183,6 +184,7 @@ ITERATIVE_RETRAINING = Experiment(
            "The demonstrations' own cost by round (`python benchmarks/demo_rounds.py data/mr3_r0 data/mr3_r1 "
            "data/mr3_r2 data/mr3_r3`, the datasets of `scripts/make_multirobot3.sh`, not part of the repository) is "
            "in benchmarks/RESULTS.md section 8.",
-           "Round 3 is the shipped `multirobot3` model: it was chosen over round 1 by these held-out rows (no "
-           "validation run fitted the budget), so its row is not a blind test."),
+           "The shipped `multirobot3` is round 0: on validation seeds 50000–50049 (learned:0.5, N = 200 and 1000) "
+           "it solved the most problems and had the lowest mean cost of the four rounds (benchmarks/RESULTS.md "
+           "section 8); no evaluation seed was used to choose it."),
 )
