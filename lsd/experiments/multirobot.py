@@ -22,10 +22,9 @@ import math
 from pathlib import Path
 
 import gymnasium as gym
-import numpy as np
 from matplotlib.figure import Figure
 
-from lsd.experiments.base import EVALUATION_SEED, Claim, Experiment, Run, number
+from lsd.experiments.base import EVALUATION_SEED, Claim, Experiment, Run, number, table
 from lsd.shipped import shipped_model_dir
 from lsd_envs.render import draw_scene
 from wrappers.samplers import make_sampler
@@ -43,24 +42,16 @@ CLAIM_N = 200
 
 
 def across_runs(rows_by_run) -> dict[tuple[str, str, int], tuple[float, float]]:
-    """(run, sampler, N) -> (success rate, mean cost normalized by the best any run found for the problem).
+    """(run, sampler, N) -> (success rate, mean normalized cost of the solved runs).
 
-    Each run's own ``normalized_cost`` divides by that run's best; across rounds and against uniform the
-    divisor has to be common, so it is recomputed here from the raw costs.
+    The experiment's one cost group (``cost_groups``) has already divided every run's costs by the best any run
+    found for the problem, so these compare across rounds and against uniform.
     """
-    best: dict[int, float] = {}
-    for rows in rows_by_run.values():
-        for r in rows:
-            if r["success"] and math.isfinite(r["cost"]):
-                best[r["problem"]] = min(best.get(r["problem"], math.inf), r["cost"])
-    groups: dict[tuple[str, str, int], list[dict]] = {}
-    for run, rows in rows_by_run.items():
-        for r in rows:
-            groups.setdefault((run, r["sampler"], int(r["n_samples"])), []).append(r)
     out = {}
-    for key, rs in groups.items():
-        costs = [r["cost"] / best[r["problem"]] for r in rs if r["success"] and math.isfinite(r["cost"])]
-        out[key] = (float(np.mean([r["success"] for r in rs])), float(np.mean(costs)) if costs else math.nan)
+    for run, rows in rows_by_run.items():
+        for sampler in dict.fromkeys(r["sampler"] for r in rows):
+            success, cost = table(rows, sampler, "success"), table(rows, sampler, "cost")
+            out.update({(run, sampler, n): (success[n], cost[n]) for n in success})
     return out
 
 

@@ -16,11 +16,16 @@ def row(problem, sampler, n, cost, time_s=0.01, success=True, normalized=None):
             "normalized_cost": (normalized if normalized is not None else cost) if success else math.nan}
 
 
-def test_across_runs_normalizes_by_the_best_of_every_run():
-    rows = {"a": [row(0, "uniform", 100, 2.0), row(1, "uniform", 100, 3.0)],
+def test_every_run_of_the_iterative_retraining_experiment_shares_one_cost_reference():
+    """across_runs reads normalized costs as they are: comparable across rounds only because the experiment puts
+    all its runs in one cost group (run_experiment normalizes them together, tests/lsd/test_experiments.py)."""
+    from lsd.experiments.multirobot import ITERATIVE_RETRAINING
+
+    assert [sorted(g) for g in ITERATIVE_RETRAINING.cost_groups] == [sorted(r.name for r in ITERATIVE_RETRAINING.runs)]
+    rows = {"a": [row(0, "uniform", 100, 2.0, normalized=2.0), row(1, "uniform", 100, 3.0, normalized=1.0)],
             "b": [row(0, "learned:0.5", 100, 1.0), row(1, "learned:0.5", 100, 3.0, success=False)]}
     stats = across_runs(rows)
-    assert stats[("a", "uniform", 100)] == (1.0, pytest.approx((2.0 + 1.0) / 2))
+    assert stats[("a", "uniform", 100)] == (1.0, pytest.approx(1.5))
     assert stats[("b", "learned:0.5", 100)] == (0.5, pytest.approx(1.0))
 
 
