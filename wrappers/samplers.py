@@ -97,10 +97,10 @@ _MODEL_CACHE: dict[tuple, tuple] = {}
 def files_stamp(folder: Path) -> tuple:
     """(size, mtime_ns) of each file in ``folder``: changes when a model is saved again in place."""
     try:
-        return tuple(sorted((p.name, st.st_size, st.st_mtime_ns) for p in folder.iterdir()
-                            if p.is_file() and (st := p.stat())))
+        stats = [(p.name, p.stat()) for p in folder.iterdir() if p.is_file()]
     except OSError:
         return ()
+    return tuple(sorted((name, st.st_size, st.st_mtime_ns) for name, st in stats))
 
 
 def cached_model(model_dir) -> tuple:
