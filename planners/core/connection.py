@@ -27,6 +27,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from planners.core import budget, graph, memory
+from planners.core._segment_graph_kernel import segment_graph
+from planners.core._segment_graph_kernel import warm_up as segment_kernel_warm_up
 from planners.core.graph import NeighborGraph
 from planners.errors import InvalidInput
 
@@ -297,18 +299,22 @@ class StraightLine(ConnectionModel):
 
     def neighbor_graph(self, states, radius: float) -> NeighborGraph:
         states = np.asarray(states, dtype=np.float64)
-        n = states.shape[0]
-        if budget.active() and n > BLOCKED_GRAPH_STATES:  # stoppable at the planner's deadline
+        i, j = self._pairs(states, radius)
+        return NeighborGraph(states.shape[0], *segment_graph(states.shape[0], i, j, states))
+
+    def _pairs(self, states, radius: float) -> tuple[np.ndarray, np.ndarray]:
+        """Unordered pairs ``i < j`` within Euclidean ``radius`` (in blocks under a planner's deadline)."""
+        if budget.active() and states.shape[0] > BLOCKED_GRAPH_STATES:  # stoppable at the planner's deadline
             blocks = list(pairs_in_blocks(states, float(radius)))
-            pairs = np.stack([np.concatenate([b[0] for b in blocks]), np.concatenate([b[1] for b in blocks])], axis=1)
-        else:
-            pairs = cKDTree(states).query_pairs(float(radius), output_type="ndarray")
+            return np.concatenate([b[0] for b in blocks]), np.concatenate([b[1] for b in blocks])
+        pairs = cKDTree(states).query_pairs(float(radius), output_type="ndarray")
         if pairs.size == 0:
-            empty = np.zeros(0, dtype=np.int64)
-            return NeighborGraph(n, np.zeros(n + 1, dtype=np.int64), empty, np.zeros(0))
-        i, j = pairs[:, 0], pairs[:, 1]
-        c = self.costs(states[i], states[j])
-        return NeighborGraph.from_edges(n, np.concatenate([i, j]), np.concatenate([j, i]), np.concatenate([c, c]))
+            return np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+        return np.ascontiguousarray(pairs[:, 0]), np.ascontiguousarray(pairs[:, 1])
+
+    def warm_up(self) -> None:
+        super().warm_up()
+        segment_kernel_warm_up()
 
     def _local_embedding(self, states, rho: float):
         """:func:`local_pairs`' embedding: the states themselves, at Euclidean distance ``rho``."""
