@@ -35,7 +35,8 @@ class LearnedSampler(Sampler):
 
     Args:
         model: a :class:`wrappers.learning.cvae.CVAE` (anything with ``x_dim``, ``y_dim`` and
-            ``sample_numpy(y, n, rng)``).
+            ``sample_numpy(y, n, rng)``; a model with ``conditioned(y)``, as the CVAE, is asked
+            for its decoder for this condition once, and draws come from that).
         conditioning: the problem's conditioning vector y, shape (y_dim,).
         problem: the planning problem (bounds and validity for rejection).
         rng: seed or Generator for z.
@@ -60,6 +61,8 @@ class LearnedSampler(Sampler):
                                f"x_dim = {model.x_dim}")
         self.model = model
         self.y = y
+        # one condition for every draw: its share of the decoder's first layer is computed once
+        self._decoder = model.conditioned(y) if hasattr(model, "conditioned") else None
         self.problem = problem
         self.dim = problem.dim
         self.max_rounds = positive_int(max_rounds, "max_rounds")
@@ -67,7 +70,10 @@ class LearnedSampler(Sampler):
 
     def _draw(self, k: int) -> np.ndarray:
         rows = -(-k // self.dependent)
-        x = self.model.sample_numpy(self.y, n=rows, rng=self.rng)
+        if self._decoder is not None:
+            x = self._decoder.sample_numpy(rows, rng=self.rng)
+        else:
+            x = self.model.sample_numpy(self.y, n=rows, rng=self.rng)
         return x.reshape(rows * self.dependent, self.dim)[:k]
 
     def sample(self, n: int) -> np.ndarray:

@@ -145,6 +145,20 @@ def test_fast_path_equals_the_decoder_module():
     np.testing.assert_allclose(model.decode(z, y), ref.numpy(), rtol=1e-5, atol=1e-5)
 
 
+def test_conditioned_decoder_draws_what_sample_numpy_draws():
+    """One condition's decoder (the learned sampler's fast path): the same states for the same rng,
+    across chunks and for a grid-encoded condition; a batch of conditions is refused."""
+    for model in (tiny_model(), tiny_model(grid_shape=(3, 3), y_dim=11)):
+        y = np.random.default_rng(3).normal(size=model.y_dim)
+        decoder = model.conditioned(y)
+        for n in (0, 1, 9000):
+            np.testing.assert_array_equal(decoder.sample_numpy(n, rng=7), model.sample_numpy(y, n=n, rng=7))
+        with pytest.raises(InvalidInput, match="one condition"):
+            model.conditioned(np.zeros((2, model.y_dim)))
+        with pytest.raises(InvalidInput, match="y"):
+            model.conditioned([np.nan] * model.y_dim)
+
+
 # ---------------------------------------------------------- normalisation
 def test_normalisation_handles_constant_columns():
     rng = np.random.default_rng(0)

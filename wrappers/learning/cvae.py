@@ -75,6 +75,7 @@ from wrappers.learning.loss import DEFAULT_BETA
 
 __all__ = [
     "CVAE",
+    "ConditionedDecoder",
     "GridEncoder",
     "DEFAULT_BETA",
     "REFERENCE_RECON_WEIGHTS",
@@ -313,23 +314,35 @@ class CVAE(nn.Module):
         ``cond`` is (1, cond_dim) (one condition for all rows: its part of the
         first layer is computed once) or (n, cond_dim). No dropout, ever.
         """
+        return _decode_parts(self._decoder_parts(cond), z, self.x_dim)
+
+    @torch.no_grad()
+    def _decoder_parts(self, cond: torch.Tensor) -> tuple:
+        """The decoder's layers with ``cond``'s share of the first one computed and the
+        de-normalisation folded into the last: ``(c_part, w_z_t, middle, w_last_t, b_last)``."""
         linears = [m for m in self.decoder if isinstance(m, nn.Linear)]
         first, middle, last = linears[0], linears[1:-1], linears[-1]
         w_z, w_c = first.weight[:, : self.latent_dim], first.weight[:, self.latent_dim :]
         c_part = torch.addmm(first.bias, cond, w_c.T)  # (1 or n, h)
-        # Fold the de-normalisation into the last layer.
         w_last = last.weight * self.x_std[:, None]
         b_last = last.bias * self.x_std + self.x_mean
-        n = z.shape[0]
-        out = torch.empty((n, self.x_dim), dtype=z.dtype, device=z.device)
-        for start in range(0, n, _CHUNK):
-            stop = min(start + _CHUNK, n)
-            bias = c_part[0] if c_part.shape[0] == 1 else c_part[start:stop]
-            h = torch.addmm(bias, z[start:stop], w_z.T).relu_()
-            for layer in middle:
-                h = torch.addmm(layer.bias, h, layer.weight.T).relu_()
-            torch.addmm(b_last, h, w_last.T, out=out[start:stop])
-        return out
+        return c_part, w_z.T, [(layer.bias, layer.weight.T) for layer in middle], w_last.T, b_last
+
+    def conditioned(self, y: Any) -> ConditionedDecoder:
+        """The decoder for one condition, its share of the first layer computed once.
+
+        For many draws on one problem (a planner's sampler): each draw then costs only the
+        latent part of the network. Draws equal :meth:`sample_numpy`'s for the same ``rng``.
+        A decoder made before the model's weights change keeps the old weights' share.
+
+        Example:
+            >>> import numpy as np
+            >>> model = CVAE(x_dim=2, y_dim=1, latent_dim=2, hidden=(4,))
+            >>> d = model.conditioned([0.5])
+            >>> bool((d.sample_numpy(5, rng=3) == model.sample_numpy([0.5], n=5, rng=3)).all())
+            True
+        """
+        return ConditionedDecoder(self, y)
 
     def _ref(self) -> torch.Tensor:
         """A buffer whose device and dtype inputs are converted to."""
@@ -448,6 +461,43 @@ class CVAE(nn.Module):
             z = gen.standard_normal((n, self.latent_dim), dtype=np.float32)
             z_t = torch.from_numpy(z).to(self._ref().device)
             out = self._decode_batch(z_t, self._cond(y_t))
+            return out.cpu().numpy().astype(np.float64)
+
+
+def _decode_parts(parts: tuple, z: torch.Tensor, x_dim: int) -> torch.Tensor:
+    """Run :meth:`CVAE._decoder_parts` on latent rows ``z`` (n, L), in chunks of ``_CHUNK`` rows."""
+    c_part, w_z_t, middle, w_last_t, b_last = parts
+    n = z.shape[0]
+    out = torch.empty((n, x_dim), dtype=z.dtype, device=z.device)
+    for start in range(0, n, _CHUNK):
+        stop = min(start + _CHUNK, n)
+        bias = c_part[0] if c_part.shape[0] == 1 else c_part[start:stop]
+        h = torch.addmm(bias, z[start:stop], w_z_t).relu_()
+        for b, w_t in middle:
+            h = torch.addmm(b, h, w_t).relu_()
+        torch.addmm(b_last, h, w_last_t, out=out[start:stop])
+    return out
+
+
+class ConditionedDecoder:
+    """A :class:`CVAE`'s decoder for one condition ``y`` (y_dim,): see :meth:`CVAE.conditioned`."""
+
+    def __init__(self, model: CVAE, y: Any):
+        with torch.inference_mode():
+            y_t, single = model._prepare_y(y)
+            if not single:
+                raise InvalidInput("y", f"one condition of shape ({model.y_dim},)", f"shape {tuple(y_t.shape)}")
+            self._parts = model._decoder_parts(model._cond(y_t))
+        self.device = model._ref().device
+        self.latent_dim, self.x_dim, self.y_dim = model.latent_dim, model.x_dim, model.y_dim
+
+    def sample_numpy(self, n: int, rng: RngLike = None) -> np.ndarray:
+        """``n`` states of ``p(x | y)`` as float64 (n, x_dim), ``z`` drawn as float32 from ``rng``."""
+        n = positive_int(n, "n", minimum=0)
+        gen = as_generator(rng)
+        z = gen.standard_normal((n, self.latent_dim), dtype=np.float32)
+        with torch.inference_mode():
+            out = _decode_parts(self._parts, torch.from_numpy(z).to(self.device), self.x_dim)
             return out.cpu().numpy().astype(np.float64)
 
 
