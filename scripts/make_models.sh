@@ -8,7 +8,7 @@ WORKERS=${WORKERS:-2}
 
 # --- Geometric2D: 10000 problems (seeds 0..9999), best of 3 FMT* runs at N = 4000, 50 states each (~500k rows)
 lsd generate --env lsd/Geometric2D-v0 --problems 10000 --out data/geo2d_10k --workers "$WORKERS"
-lsd train --env lsd/Geometric2D-v0 --data data/geo2d_10k --out lsd/models/geometric2d \
+lsd train --env lsd/Geometric2D-v0 --data data/geo2d_10k --out lsd/models/geometric2d --hidden 128,128 \
     --steps 20000 --lr 1e-3 --beta 1e-3 --threads 1
 
 # --- NarrowPassage: the paper's iterative retraining (uniform-sampling solutions of the double integrator are
