@@ -1,8 +1,8 @@
-"""Our RRT* against OMPL's RRTstar and InformedRRTstar at fixed time budgets, interleaved in one run.
+"""Our RRT* (plain and informed) against OMPL's RRTstar and InformedRRTstar at fixed time budgets, in one run.
 
 Problem ``s`` of dimension ``d`` is ``random_box_world(d, np.random.default_rng(s))`` (the
 problems of ``lsd/Geometric{2,3}D-v0`` and of ``bench_planners.py``). For every (d, budget,
-problem) the three planners run back to back, in an order that rotates with the problem, so
+problem) the four planners run back to back, in an order that rotates with the problem, so
 load on the machine hits them alike. Every path is judged by our code (:func:`run_ours`,
 :func:`run_ompl` of ``bench_planners``): cost = Euclidean length of the waypoints, and the
 exact segment-box test says whether it clips a box. Tables report the mean cost over the
@@ -37,17 +37,19 @@ from lsd_envs.worlds.box_world import random_box_world  # noqa: E402
 from lsd_envs.worlds.problem_io import write_json_atomic  # noqa: E402
 from planners.rrt_star import RRTStar  # noqa: E402
 
-PLANNERS = ("RRTStar", "RRTstar", "InformedRRTstar")  # ours, then OMPL's
+PLANNERS = ("RRTStar", "InformedRRTStar", "RRTstar", "InformedRRTstar")  # ours (plain, informed), then OMPL's
+#: Our arms and their planner arguments; the others are OMPL's planners of those names.
+OURS = {"RRTStar": {}, "InformedRRTStar": {"informed": True}}
 
 
 def run_one(name, spec, problem, seed, budget, checker):
-    if name == "RRTStar":
-        return guarded(run_ours, RRTStar, problem, spec, seed, time_limit=budget)
+    if name in OURS:
+        return guarded(run_ours, RRTStar, problem, spec, seed, OURS[name], time_limit=budget)
     return guarded(run_ompl, spec, name, seed, checker, time_limit=budget)
 
 
 def table(runs: list[dict], dims, budgets) -> list[dict]:
-    """One row per (d, budget, planner): success, valid, mean cost over the problems all three solved."""
+    """One row per (d, budget, planner): success, valid, mean cost over the problems all four solved."""
     rows = []
     for d in dims:
         for t in budgets:
@@ -57,6 +59,7 @@ def table(runs: list[dict], dims, budgets) -> list[dict]:
             both = [s for s in seeds if all(cell[p][s]["success"] for p in PLANNERS)]
             valid = [s for s in both if not any(cell[p][s]["clipped"] for p in PLANNERS)]
             ours = {s: cell["RRTStar"][s]["cost"] for s in both}
+            informed = {s: cell["InformedRRTStar"][s]["cost"] for s in both}
             for p in PLANNERS:
                 c = cell[p]
                 costs = [c[s]["cost"] for s in both]
@@ -68,9 +71,11 @@ def table(runs: list[dict], dims, budgets) -> list[dict]:
                     "all_solved": len(both), "mean_cost": float(np.mean(costs)) if costs else math.nan,
                     "all_valid": len(valid), "mean_cost_valid": float(np.mean(vcosts)) if vcosts else math.nan,
                     "ours_wins": sum(ours[s] < c[s]["cost"] - 1e-9 for s in both) if p != "RRTStar" else None,
+                    "informed_wins": (sum(informed[s] < c[s]["cost"] - 1e-9 for s in both)
+                                      if p not in OURS else None),
                     "median_time_s": float(np.median([r["time_s"] for r in c.values()])),
                     "median_samples": (float(np.median([r.get("n_samples", 0) for r in c.values()]))
-                                       if p == "RRTStar" else None)})
+                                       if p in OURS else None)})
     return rows
 
 
@@ -80,18 +85,19 @@ def render(meta: dict, rows: list[dict]) -> str:
              f"OMPL {meta['machine']['ompl']}; load average before/after {meta['load_before']:.2f} / "
              f"{meta['load_after']:.2f}; {meta['elapsed_s']:.0f} s.", "",
              "| d | budget s | planner | solved | valid (no clip) | mean cost (all solved) | ratio to ours | "
-             "mean cost (all valid) | ratio to ours | ours cheaper | median s |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "mean cost (all valid) | ratio to ours | ours cheaper | ours informed cheaper | median s |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|"]
     ours = {(r["dim"], r["budget"]): r for r in rows if r["planner"] == "RRTStar"}
     for r in rows:
         o = ours[(r["dim"], r["budget"])]
         ratio = r["mean_cost"] / o["mean_cost"] if o["mean_cost"] > 0 else math.nan
         vratio = r["mean_cost_valid"] / o["mean_cost_valid"] if o["mean_cost_valid"] > 0 else math.nan
         wins = "—" if r["ours_wins"] is None else f"{r['ours_wins']}/{r['all_solved']}"
-        name = r["planner"] + (" (ours)" if r["planner"] == "RRTStar" else " (OMPL)")
+        iwins = "—" if r["informed_wins"] is None else f"{r['informed_wins']}/{r['all_solved']}"
+        name = r["planner"] + (" (ours)" if r["planner"] in OURS else " (OMPL)")
         lines.append(f"| {r['dim']} | {r['budget']} | {name} | {r['solved']}/{r['runs']} | {r['valid']}/{r['runs']} | "
                      f"{fmt_num(r['mean_cost'])} ({r['all_solved']}) | {fmt_num(ratio, 3)} | "
-                     f"{fmt_num(r['mean_cost_valid'])} ({r['all_valid']}) | {fmt_num(vratio, 3)} | {wins} | "
+                     f"{fmt_num(r['mean_cost_valid'])} ({r['all_valid']}) | {fmt_num(vratio, 3)} | {wins} | {iwins} | "
                      f"{fmt_num(r['median_time_s'], 3)} |")
     return "\n".join(lines) + "\n"
 

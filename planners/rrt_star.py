@@ -35,9 +35,10 @@ from planners.core.goal import BallGoal
 from planners.core.motion import SegmentBoxValidator
 from planners.core.problem import PlanningProblem
 from planners.core.validation import RngLike, c_array, positive, positive_int
-from planners.errors import InvalidInput
+from planners.errors import InvalidInput, SamplerExhausted
 from planners.result import PlanResult, Status
 from planners.samplers.base import Sampler
+from planners.samplers.informed import InformedSet
 
 #: Goal-bias coins drawn per call of the planner's generator (the stream equals one draw per iteration).
 COIN_BLOCK = 256
@@ -152,6 +153,11 @@ class RRTStar(Planner):
             the theory's smallest radius) rewires more than OMPL's k-nearest default; it
             gives lower costs at equal time here (benchmarks/RESULTS.md).
         sample_batch: samples drawn per ``sampler.sample`` call (and run per kernel call).
+        informed: once a path of cost c is known, every sample that could not lie on a cheaper path
+            (:class:`~planners.samplers.informed.InformedSet`: ``|x − start| + h(x) >= c``) is replaced
+            by a direct draw from the informed set (Informed RRT*, Gammell et al. 2014; with the
+            default uniform sampler the samples are then uniform over that set), while the set's
+            spheroid is smaller than the space. Off by default (plain RRT*).
         max_memory: memory limit of a solve (see :class:`~planners.base.Planner`).
 
     Example:
@@ -172,11 +178,11 @@ class RRTStar(Planner):
     """
 
     name = "rrt"
-    _param_names = ("seed", "goal_samples", "range", "goal_bias", "eta", "sample_batch")
+    _param_names = ("seed", "goal_samples", "range", "goal_bias", "eta", "sample_batch", "informed")
 
     def __init__(self, problem: PlanningProblem, sampler: Sampler | None = None, *, seed: RngLike = 0,
                  goal_samples: int | None = None, range: float | None = None, goal_bias: float = 0.05,
-                 eta: float = 1.0, sample_batch: int = 64, max_memory=None):
+                 eta: float = 1.0, sample_batch: int = 64, informed: bool = False, max_memory=None):
         super().__init__(problem, sampler, seed=seed, goal_samples=1 if goal_samples is None else goal_samples,
                          max_memory=max_memory)
         self.goal_samples = None if goal_samples is None else self.goal_samples
@@ -192,6 +198,9 @@ class RRTStar(Planner):
         self.goal_bias = goal_bias
         self.eta = positive(eta, "eta", allow_zero=True)
         self.sample_batch = positive_int(sample_batch, "sample_batch", minimum=1)
+        if not isinstance(informed, (bool, np.bool_)):
+            raise InvalidInput("informed", "True or False", informed)
+        self.informed = bool(informed)
 
     @staticmethod
     def radius_formula(n: int, dim: int, ratio: float, eta: float) -> float:
@@ -280,6 +289,9 @@ class RRTStar(Planner):
         counters, last_radius = np.zeros(2, dtype=np.int64), np.array([step])
         coef = self._coef()
         timed_out = False
+        informed = InformedSet(problem.start, problem.goal, problem.space.low, problem.space.high) \
+            if self.informed else None
+        informed_rng = planner_rng(self.seed).spawn(1)[0] if self.informed else None
         while best > 0:  # a zero-cost solution (start in the goal) cannot improve
             if budget.exhausted():
                 timed_out = True
@@ -287,6 +299,8 @@ class RRTStar(Planner):
             k = self.sample_batch if budget_n is None else min(self.sample_batch, budget_n - drawn)
             runs = coins.runs(k)  # goal iterations before each sample (k = 0: before the loop ends)
             samples = draw_samples(self.sampler, k, problem.dim) if k > 0 else np.zeros((0, problem.dim))
+            if informed is not None and math.isfinite(best) and k > 0:
+                samples = self._informed_samples(informed, samples, best, informed_rng)
             drawn += k
             targets = np.empty((int(runs.sum()) + k, problem.dim))
             at_sample = np.cumsum(runs + 1)[:k] - 1
@@ -323,6 +337,20 @@ class RRTStar(Planner):
         state_checks = problem.state_checks - states_before
         return self._result(tree, goal_nodes, timed_out, budget, trace, used, drawn, edge_checks, state_checks,
                             float(last_radius[0]), step)
+
+    def _informed_samples(self, informed: InformedSet, samples: np.ndarray, best: float, rng) -> np.ndarray:
+        """``samples`` with those outside the informed set for ``best`` replaced by direct informed draws."""
+        if informed.spheroid_measure(best) >= self.problem.space.measure:
+            return samples                       # the spheroid holds the whole space: nothing to inform yet
+        out = informed.contains(samples, best)
+        if out.all():
+            return samples
+        samples = samples.copy()
+        try:
+            samples[~out] = informed.sample(rng, int((~out).sum()), best)
+        except SamplerExhausted:                # the best path is (numerically) optimal: keep the draws
+            pass
+        return samples
 
     def _coef(self) -> float:
         """The radius coefficient for the current estimate of μ(X_free)."""

@@ -1,0 +1,130 @@
+"""Informed sampling (Gammell, Srinivasa & Barfoot 2014): states that could improve a path of cost c.
+
+Once a path of cost ``c`` is known, only states ``x`` with ``|x − start| + h(x) < c``
+can lie on a cheaper one, ``h`` a lower bound on the cost to go: for a ball goal,
+the distance to the ball. That set lies inside the prolate hyperspheroid with foci
+at the start and the goal center and transverse diameter ``c + r`` (``r`` the
+goal radius), which is sampled directly — a unit-ball draw, scaled and rotated
+onto the spheroid — and the draws outside the bounds or the exact set are
+rejected. For goals other than a ball over every coordinate, ``h = 0`` and the
+set is the ball of radius ``c`` around the start. Straight-line (Euclidean) costs
+only.
+
+Example:
+    >>> import numpy as np
+    >>> from planners.core import BallGoal
+    >>> from planners.samplers.informed import InformedSet
+    >>> s = InformedSet([0.1, 0.5], BallGoal(np.array([0.9, 0.5]), 0.05), [0, 0], [1, 1])
+    >>> x = s.sample(np.random.default_rng(0), 500, cost=0.9)
+    >>> x.shape, bool(s.contains(x, 0.9).all()), bool((np.abs(x[:, 1] - 0.5) < 0.26).all())
+    ((500, 2), True, True)
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from planners.core.connection import unit_ball_volume
+from planners.core.goal import BallGoal
+from planners.core.validation import as_state, positive
+from planners.errors import SamplerExhausted
+
+__all__ = ["InformedSet"]
+
+
+class InformedSet:
+    """The informed set of a problem with straight-line costs, for any current best cost.
+
+    Args:
+        start: the start state (d,).
+        goal: the goal region (a :class:`~planners.core.BallGoal` over every coordinate gives the
+            spheroid; any other goal the ball around the start).
+        low, high: the state space's bounds (d,).
+    """
+
+    def __init__(self, start, goal, low, high):
+        self.start = np.asarray(start, dtype=np.float64).ravel()
+        d = self.start.size
+        self.low, self.high = as_state(low, d, "low"), as_state(high, d, "high")
+        self.goal = goal
+        full_ball = isinstance(goal, BallGoal) and np.array_equal(goal.dims, np.arange(d))
+        self.focus = goal.center.copy() if full_ball else self.start.copy()
+        self.full_ball = full_ball
+        self.goal_radius = float(goal.radius) if full_ball else 0.0
+        self.c_min = float(np.linalg.norm(self.focus - self.start))
+        self.center = 0.5 * (self.start + self.focus)
+        self.rotation = _rotation_to(self.focus - self.start, d)
+
+    @property
+    def dim(self) -> int:
+        return self.start.size
+
+    def heuristic(self, states) -> np.ndarray:
+        """A lower bound on the cost to go from each state: the distance to a ball goal, else 0."""
+        if isinstance(self.goal, BallGoal):
+            return np.asarray(self.goal.distance(states))
+        return np.zeros(len(states))
+
+    def contains(self, states, cost: float) -> np.ndarray:
+        """Whether each state could lie on a path cheaper than ``cost``: shape (n,) bool."""
+        states = np.asarray(states, dtype=np.float64)
+        through = np.linalg.norm(states - self.start, axis=1) + self.heuristic(states)
+        inside = np.all((states >= self.low) & (states <= self.high), axis=1)
+        return inside & (through < cost)
+
+    def _diameter(self, cost: float) -> float:
+        """The spheroid's transverse diameter: |x − s| + |x − g| <= c + r holds on the set (ball goal); with
+        both foci at the start, |x − s| < c, a ball of diameter 2c."""
+        return float(cost) + self.goal_radius if self.full_ball else 2.0 * float(cost)
+
+    def spheroid_measure(self, cost: float) -> float:
+        """Volume of the spheroid that holds the informed set for ``cost`` (0 when ``cost`` cannot be beaten)."""
+        a = self._diameter(cost)
+        if a <= self.c_min:
+            return 0.0
+        d = self.dim
+        b = math.sqrt(a * a - self.c_min * self.c_min)
+        return unit_ball_volume(d) * (a / 2) * (b / 2) ** (d - 1)
+
+    def sample(self, rng: np.random.Generator, k: int, cost: float, max_rounds: int = 1000) -> np.ndarray:
+        """``k`` states uniform over the informed set for ``cost`` (within the bounds), shape (k, d).
+
+        Raises:
+            SamplerExhausted: the set is (numerically) empty, e.g. ``cost`` is already optimal.
+        """
+        cost = positive(cost, "cost")
+        d, a = self.dim, self._diameter(cost)
+        out, got = np.empty((k, d)), 0
+        if k == 0:
+            return out
+        if a <= self.c_min:
+            raise SamplerExhausted("InformedSet", f"a cost above the start-goal bound {self.c_min - self.goal_radius}",
+                                   cost)
+        radii = np.full(d, 0.5 * math.sqrt(a * a - self.c_min * self.c_min))
+        radii[0] = 0.5 * a
+        batch = max(2 * k, 64)
+        for _ in range(max_rounds):
+            u = rng.standard_normal((batch, d))
+            u *= (rng.random((batch, 1)) ** (1.0 / d)) / np.linalg.norm(u, axis=1, keepdims=True)
+            x = (u * radii) @ self.rotation.T + self.center
+            x = x[self.contains(x, cost)]
+            take = min(k - got, len(x))
+            out[got:got + take] = x[:take]
+            got += take
+            if got == k:
+                return out
+        raise SamplerExhausted("InformedSet", f"to find {k} states of cost below {cost} in {max_rounds} batches",
+                               f"{got} found")
+
+
+def _rotation_to(axis: np.ndarray, d: int) -> np.ndarray:
+    """An orthonormal matrix whose first column is ``axis`` normalized (the identity for a zero axis)."""
+    norm = float(np.linalg.norm(axis))
+    if norm == 0.0:
+        return np.eye(d)
+    m = np.eye(d)
+    m[:, 0] = axis / norm
+    q, r = np.linalg.qr(m)
+    return q * np.sign(np.diag(r))             # columns signed so the first one is +axis
