@@ -9,7 +9,11 @@ training at a time per folder) and
 writes ``model.safetensors`` + ``config.json`` (load with
 :func:`wrappers.learning.model_io.load_model`) and ``training.json`` (history,
 held-out ELBO, timings). Rows are held out by problem: the last
-``val_fraction`` of the dataset, which is ordered by problem.
+``val_fraction`` of the dataset, which is ordered by problem. Several datasets
+(rounds of iterative retraining, say) train one model on their union
+(:func:`union_of_datasets`): the held-out problems are then the highest
+``val_fraction`` of the seeds any of them holds, with their rows from every
+dataset, so no held-out problem is trained on under another dataset's name.
 
 Example:
     >>> import tempfile, os
@@ -26,6 +30,7 @@ Example:
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
 
@@ -42,7 +47,7 @@ from wrappers.learning.dependent import stack_dependent
 from wrappers.learning.model_io import save_model
 from wrappers.learning.training import TrainConfig, TrainResult, train_cvae
 
-__all__ = ["default_recon_weights", "dependent_rows", "train_model"]
+__all__ = ["default_recon_weights", "dependent_rows", "train_model", "union_of_datasets"]
 
 
 def dependent_rows(x: np.ndarray, y: np.ndarray, problem: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
@@ -66,6 +71,45 @@ def dependent_rows(x: np.ndarray, y: np.ndarray, problem: np.ndarray, k: int) ->
     return xs.astype(x.dtype, copy=False), y[starts][index]
 
 
+def union_of_datasets(loaded: list, val_fraction: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, int]:
+    """Several datasets' rows as one, the held-out problems' rows last.
+
+    The held-out seeds are the highest ``floor(val_fraction · seeds)`` of all the seeds in the
+    datasets; every row of such a seed, from whichever dataset, is held out.
+
+    Args:
+        loaded: ``(x, y, meta)`` of each dataset (:func:`lsd.dataset_format.load_dataset`).
+        val_fraction: the fraction of problems to hold out, in [0, 1).
+
+    Returns:
+        ``(x, y, group, n_val)``: rows with the training ones first (dataset by dataset, in their
+        order) and the held-out ones last (likewise); ``group`` tells apart the rows of one
+        problem in one dataset (a solution), and the last ``n_val`` rows are the held-out ones.
+
+    Example:
+        >>> import numpy as np
+        >>> a = (np.zeros((4, 1)), np.zeros((4, 1)), {"problem": np.array([0, 0, 1, 1])})
+        >>> b = (np.ones((3, 1)), np.ones((3, 1)), {"problem": np.array([1, 2, 3])})
+        >>> x, y, group, n_val = union_of_datasets([a, b], 0.5)     # seeds 0-3: 2 and 3 held out
+        >>> x[:, 0].tolist(), n_val
+        ([0.0, 0.0, 0.0, 0.0, 1.0, 1.0, 1.0], 2)
+    """
+    seeds = np.unique(np.concatenate([meta["problem"] for _, _, meta in loaded]))
+    held = seeds[seeds.size - int(math.floor(seeds.size * val_fraction)):] if val_fraction > 0 else seeds[:0]
+    offset = int(seeds.max()) + 1 if seeds.size else 1
+    parts = {False: [], True: []}
+    for k, (x, y, meta) in enumerate(loaded):
+        out = np.isin(meta["problem"], held)
+        for is_held in (False, True):
+            rows = out == is_held
+            parts[is_held].append((x[rows], y[rows], meta["problem"][rows].astype(np.int64) + k * offset))
+    chunks = parts[False] + parts[True]
+    x = np.concatenate([c[0] for c in chunks])
+    y = np.concatenate([c[1] for c in chunks])
+    group = np.concatenate([c[2] for c in chunks])
+    return x, y, group, int(sum(c[0].shape[0] for c in parts[True]))
+
+
 def default_recon_weights(problem, d: int, dependent: int) -> tuple[float, ...]:
     """Reconstruction weights per dimension: 1 on positions, 0.5 on velocities (the reference's), 1 on the joint
     angles of a body with joints (the spacecraft's arms), per state."""
@@ -81,7 +125,8 @@ def train_model(env_id: str, data, out, *, dependent: int = 1, recon_weights="au
 
     Args:
         env_id: the env the dataset was made for.
-        data: the dataset folder (``lsd generate --out``).
+        data: the dataset folder (``lsd generate --out``), or several: one model on their union
+            (:func:`union_of_datasets`; the config records every dataset's hash).
         out: the model folder.
         dependent: dependent sample sets: ``k`` consecutive states per row.
         recon_weights: per-dimension weights, or ``"auto"`` (:func:`default_recon_weights`).
@@ -95,22 +140,42 @@ def train_model(env_id: str, data, out, *, dependent: int = 1, recon_weights="au
     """
     out = check_output_dir(out, "out")
     TrainConfig(**train_settings)  # every setting checked before the data are read
+    folders = [data] if isinstance(data, (str, os.PathLike)) else list(data)
+    if not folders:
+        raise InvalidInput("data", "one dataset folder or more", data)
     env = make_env(env_id)
     env.reset(seed=0)
-    x, y, meta = load_dataset(data)
     y_dim = env.unwrapped.conditioning_vector().size
-    if meta["env_id"] != env_id:
-        raise DatasetError(f"{data}: a dataset for {meta['env_id']}, not for {env_id}")
-    if y.shape[1] != y_dim:
-        raise DatasetError(f"{data}: conditions of {y.shape[1]} values; {env_id} gives {y_dim}")
+    loaded = []
+    for folder in folders:
+        x, y, meta = load_dataset(folder)
+        if meta["env_id"] != env_id:
+            raise DatasetError(f"{folder}: a dataset for {meta['env_id']}, not for {env_id}")
+        if y.shape[1] != y_dim:
+            raise DatasetError(f"{folder}: conditions of {y.shape[1]} values; {env_id} gives {y_dim}")
+        if loaded and x.shape[1] != loaded[0][0].shape[1]:
+            raise DatasetError(f"{folder}: states of {x.shape[1]} values; {folders[0]} has {loaded[0][0].shape[1]}")
+        loaded.append((x, y, meta))
+    if len(loaded) == 1:
+        x, y, meta = loaded[0]
+        group, n_val = meta["problem"], None
+    else:
+        x, y, group, n_val = union_of_datasets(loaded, TrainConfig(**train_settings).val_fraction)
     if x.shape[0] < 10:
-        raise DatasetError(f"{data}: expected at least 10 rows to train on, got {x.shape[0]}")
+        raise DatasetError(f"{', '.join(map(os.fspath, folders))}: expected at least 10 rows to train on, "
+                           f"got {x.shape[0]}")
     dependent = positive_int(dependent, "dependent")
     d = x.shape[1]
     if dependent > 1:
-        x, y = dependent_rows(x, y, meta["problem"], dependent)
+        if n_val is None:
+            x, y = dependent_rows(x, y, group, dependent)
+        else:  # the training and the held-out rows each on their own, so n_val counts the latter's sets
+            cut = x.shape[0] - n_val
+            (xt, yt), (xv, yv) = (dependent_rows(x[:cut], y[:cut], group[:cut], dependent),
+                                  dependent_rows(x[cut:], y[cut:], group[cut:], dependent))
+            x, y, n_val = np.concatenate([xt, xv]), np.concatenate([yt, yv]), xv.shape[0]
         if x.shape[0] < 10:
-            longest = int(np.unique(meta["problem"], return_counts=True)[1].max())
+            longest = int(np.unique(group, return_counts=True)[1].max())
             raise InvalidInput("dependent", f"at most {longest} (the states of one solution in {data}) and "
                                "small enough to leave 10 rows", dependent)
     problem = env.unwrapped.problem
@@ -126,10 +191,17 @@ def train_model(env_id: str, data, out, *, dependent: int = 1, recon_weights="au
         grid_shape = tuple(np.asarray(occ).shape)
     config = TrainConfig(recon_weights=recon_weights, grid_shape=grid_shape, **train_settings)
     (out / "checkpoints").mkdir(parents=True, exist_ok=True)
-    metadata = {"env_id": env_id, "data_manifest_hash": meta["dataset_sha256"], "data_dir": os.fspath(data),
-                "dependent": dependent, "rows": int(x.shape[0])}
+    hashes = [m["dataset_sha256"] for _, _, m in loaded]
+    metadata = {"env_id": env_id, "dependent": dependent, "rows": int(x.shape[0])}
+    if len(loaded) == 1:
+        metadata.update(data_manifest_hash=hashes[0], data_dir=os.fspath(folders[0]))
+    else:  # the union's identity: the sha256 of its datasets' hashes, one per line, in the given order
+        metadata.update(data_manifest_hash=hashlib.sha256("\n".join(map(str, hashes)).encode()).hexdigest(),
+                        data_manifest_hashes=hashes, data_dir=[os.fspath(f) for f in folders],
+                        held_out_rows=n_val)
     with DirectoryLock(out / "checkpoints", "lsd train"):
-        result = train_cvae(x, y, config, out_dir=out / "checkpoints", progress=progress, metadata=metadata)
+        result = train_cvae(x, y, config, out_dir=out / "checkpoints", progress=progress, metadata=metadata,
+                            n_val=n_val)
         final = {k: (v if math.isfinite(v) else None) for k, v in (result.final or {}).items()}
         metadata["training"] = {"wall_time_s": result.wall_time, "steps": config.steps, "steps_run": result.steps_run,
                                 "steps_per_second": result.steps_per_second, "final": final}

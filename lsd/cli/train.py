@@ -6,7 +6,9 @@ writes ``model.safetensors`` + ``config.json`` to ``--out`` (load with
 ``wrappers.learning.model_io.load_model``), ``training.json`` (history, held-out ELBO,
 timings) and checkpoints under ``--out/checkpoints`` so an interrupted run
 resumes where it stopped (see :mod:`lsd.train`). Rows are held out by problem (the last
-``--val-fraction`` of the dataset, which is ordered by problem).
+``--val-fraction`` of the dataset, which is ordered by problem). ``--data A B`` trains one model
+on the union of several datasets (say, rounds of iterative retraining); the held-out problems are
+then the highest ``--val-fraction`` of all their seeds, with those problems' rows from every dataset.
 """
 
 from __future__ import annotations
@@ -21,7 +23,9 @@ FLAGS = {"env_id": "--env", "num_threads": "--threads", "tensorboard_dir": "--te
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--env", required=True, help="environment id the dataset was made for")
-    parser.add_argument("--data", required=True, metavar="DIR", help="dataset folder (lsd generate --out)")
+    parser.add_argument("--data", required=True, nargs="+", metavar="DIR",
+                        help="dataset folder (lsd generate --out); several: one model on their union, the held-out "
+                             "problems' rows taken from every one")
     parser.add_argument("--out", required=True, metavar="MODEL_DIR", help="model folder")
     parser.add_argument("--steps", type=int, default=20_000, help="Adam steps (default 20000; the paper ran 500k)")
     parser.add_argument("--beta", type=float, default=1e-3, help="KL weight β (default 1e-3; reference 4e-4)")
@@ -52,7 +56,8 @@ def run(args) -> int:
     from lsd.train import train_model  # needs torch (the learn extra)
 
     recon = "auto" if args.recon_weights == "auto" else float_list(args.recon_weights, "--recon-weights")
-    result = train_model(args.env, args.data, args.out, dependent=args.dependent, recon_weights=recon,
+    data = args.data[0] if len(args.data) == 1 else args.data
+    result = train_model(args.env, data, args.out, dependent=args.dependent, recon_weights=recon,
                          grid_cnn=args.grid_cnn, progress=not args.no_progress, steps=args.steps,
                          batch_size=args.batch_size, lr=args.lr, beta=args.beta, latent_dim=args.latent_dim,
                          hidden=int_list(args.hidden, "--hidden"), dropout=args.dropout, seed=args.seed,

@@ -351,6 +351,8 @@ def test_resume_refuses_other_config_or_data(tmp_path):
         train_cvae(x + 1, y, small_config(steps=20), out_dir=tmp_path, progress=False)
     with pytest.raises(InvalidInput, match="config.steps"):
         train_cvae(x, y, small_config(steps=5), out_dir=tmp_path, progress=False)
+    with pytest.raises(InvalidInput, match="n_val"):                 # another held-out split
+        train_cvae(x, y, small_config(steps=20), out_dir=tmp_path, progress=False, n_val=7)
     # resume=False starts over and overwrites.
     fresh = train_cvae(x, y, small_config(steps=20, lr=5e-4), out_dir=tmp_path, progress=False, resume=False)
     assert fresh.resumed_from is None

@@ -289,7 +289,7 @@ def _evaluate(model: CVAE, x_val, y_val, config: TrainConfig, weights, device) -
     }
 
 
-def _check_compatible(record: dict, config: TrainConfig, data_sha: str, path: Path) -> None:
+def _check_compatible(record: dict, config: TrainConfig, data_sha: str, path: Path, n_val: int | None = None) -> None:
     saved = record["config"]
     now = config.to_dict()
     for key, value in now.items():
@@ -307,6 +307,8 @@ def _check_compatible(record: dict, config: TrainConfig, data_sha: str, path: Pa
             f"the data the checkpoint {path} was trained on (sha256 {record['data_sha256'][:16]}...)",
             f"data with sha256 {data_sha[:16]}...",
         )
+    if n_val is not None and record.get("n_val") is not None and record["n_val"] != n_val:
+        raise InvalidInput("n_val", f"{record['n_val']} held-out rows as in the checkpoint {path}", n_val)
     if record["step"] > config.steps:
         raise InvalidInput("config.steps", f"at least the checkpoint's step {record['step']} ({path})", config.steps)
 
@@ -320,6 +322,7 @@ def train_cvae(
     progress: bool = True,
     resume: bool = True,
     metadata: dict | None = None,
+    n_val: int | None = None,
 ) -> TrainResult:
     """Train a :class:`wrappers.learning.cvae.CVAE` on states ``x`` given conditions ``y``.
 
@@ -337,6 +340,8 @@ def train_cvae(
             :class:`planners.errors.ModelFileError` rather than starting over.
         metadata: extra JSON facts for the saved model (``env_id``,
             ``data_manifest_hash``, ...); the training config is added.
+        n_val: hold out exactly the last ``n_val`` rows instead of the last ``config.val_fraction``
+            of them (a caller that ordered its rows so that whole problems are held out).
 
     Returns:
         A :class:`TrainResult`.
@@ -348,16 +353,17 @@ def train_cvae(
     if not isinstance(config, TrainConfig):
         raise InvalidInput("config", "a TrainConfig", type(config).__name__)
     if config.num_threads is None:
-        return _train(x, y, config, out_dir, progress, resume, metadata)
+        return _train(x, y, config, out_dir, progress, resume, metadata, n_val)
     previous = torch.get_num_threads()
     torch.set_num_threads(config.num_threads)
     try:
-        return _train(x, y, config, out_dir, progress, resume, metadata)
+        return _train(x, y, config, out_dir, progress, resume, metadata, n_val)
     finally:
         torch.set_num_threads(previous)
 
 
-def _train(x, y, config: TrainConfig, out_dir, progress: bool, resume: bool, metadata) -> TrainResult:
+def _train(x, y, config: TrainConfig, out_dir, progress: bool, resume: bool, metadata,
+           n_val: int | None = None) -> TrainResult:
     t0 = time.perf_counter()
     x = _as_data(x, "x")
     y = _as_data(y, "y")
@@ -367,7 +373,10 @@ def _train(x, y, config: TrainConfig, out_dir, progress: bool, resume: bool, met
     y_dim = y.shape[1]
     if config.recon_weights is not None and len(config.recon_weights) != x_dim:
         raise InvalidInput("config.recon_weights", f"{x_dim} weights (one per dimension of x)", config.recon_weights)
-    n_val = int(math.floor(n_total * config.val_fraction))
+    if n_val is None:
+        n_val = int(math.floor(n_total * config.val_fraction))
+    else:
+        n_val = positive_int(n_val, "n_val", minimum=0)
     n_train = n_total - n_val
     if n_train < 1:
         raise InvalidInput("x", "at least one training row after the validation split", f"{n_total} rows")
@@ -402,7 +411,7 @@ def _train(x, y, config: TrainConfig, out_dir, progress: bool, resume: bool, met
         if found is not None:
             record, tensors = found
             ckpt = out_path / CHECKPOINT_FILE
-            _check_compatible(record, config, data_sha, ckpt)
+            _check_compatible(record, config, data_sha, ckpt, n_val)
             restore_checkpoint(record, tensors, model, optimizer, gen, ckpt)
             step, history, sums = int(record["step"]), list(record["history"]), list(record["sums"])
             resumed_from = step
