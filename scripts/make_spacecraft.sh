@@ -24,8 +24,11 @@ cp data/sc_r0/manifest.json lsd/models/spacecraft/data_manifest.json
 #       --sampler learned:0.5 --model lsd/models/spacecraft --workers "$WORKERS" --no-progress
 #   lsd train --env lsd/Spacecraft-v0 --data data/sc_r1 --out data/models/spacecraft_r1 \
 #       --steps 4000 --lr 1e-3 --beta 1e-2 --recon-weights auto --threads 1 --no-progress
-#   for m in data/models/spacecraft data/models/spacecraft_r1; do lsd evaluate --env lsd/Spacecraft-v0 --model "$m" \
-#       --samplers learned:0.5,learned:0.9 --samples 200,1000 --problems 40 --first-seed 50000 --out "$m-val"; done
+#   lsd train --env lsd/Spacecraft-v0 --data data/sc_r0 data/sc_r1 --out data/models/spacecraft_union \
+#       --steps 4000 --lr 1e-3 --beta 1e-2 --recon-weights auto --threads 1 --no-progress    # both rounds: also worse
+#   for m in data/models/spacecraft data/models/spacecraft_r1 data/models/spacecraft_union; do
+#       lsd evaluate --env lsd/Spacecraft-v0 --model "$m" --samplers learned:0.5,learned:0.9 --samples 200,1000 \
+#       --problems 40 --first-seed 50000 --out "$m-val"; done
 
 # the paper's Figs. 4-5 and 10 on held-out problems (docs/experiments/, claims tables)
 lsd experiment spacecraft --out docs/experiments/spacecraft --workers "$WORKERS"
