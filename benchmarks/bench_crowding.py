@@ -6,7 +6,8 @@ falls on all of them alike:
 
 * ``uniform``: uniform samples (the graph is the same with or without ``local_radius``);
 * ``full``: ``learned:λ`` with every edge within the (1 − λ)N radius (``local_radius=False``);
-* ``local``: ``learned:λ`` with density-adapted neighbourhoods (``local_radius=True``).
+* ``local``: ``learned:λ`` with density-adapted neighbourhoods (``local_radius=True``);
+* ``reach W`` (with ``--core-reach W ...``): ``local`` with ``core_reach=W``.
 
 Written: success, mean normalized cost (cost / the best any run found on that problem), the paired
 cost ratio local / full on problems both solve, median time (sampling included, as in the
@@ -30,13 +31,13 @@ from pathlib import Path
 import numpy as np
 
 
-def run_one(problem, base, spec, model, seed, n, local):
+def run_one(problem, base, spec, model, seed, n, local, core_reach=0.0):
     from planners.fmt import FMTStar
     from wrappers.samplers import make_sampler
 
     sampler = make_sampler(spec, problem, seed=seed, model=model,
                            conditioning=base.conditioning_vector() if spec.startswith("learned") else None)
-    r = FMTStar(problem, sampler, seed=seed, local_radius=local).solve(n_samples=n)
+    r = FMTStar(problem, sampler, seed=seed, local_radius=local, core_reach=core_reach).solve(n_samples=n)
     return {"success": bool(r.success), "cost": float(r.cost) if r.success else None, "time_s": r.time_s,
             "sampling_s": r.info["time_split"]["sampling_s"], "degree": r.info["n_edges"] / r.n_used}
 
@@ -54,6 +55,8 @@ def main(argv=None) -> int:
     parser.add_argument("--sweep-problems", type=int, default=20)
     parser.add_argument("--out", default="benchmarks/results/crowding.md")
     parser.add_argument("--json", default=None)
+    parser.add_argument("--core-reach", type=float, nargs="*", default=[],
+                        help="also run local radii with these core_reach values (configs 'reach W')")
     args = parser.parse_args(argv)
 
     from lsd.seeding import evaluation_run_seed
@@ -67,7 +70,8 @@ def main(argv=None) -> int:
     env.reset(seed=10_000)
     run_one(env.unwrapped.problem, env.unwrapped, f"learned:{args.lam:g}", model, 0, 200, True)  # compile, load
     learned = f"learned:{args.lam:g}"
-    configs = [("uniform", "uniform", False), ("full", learned, False), ("local", learned, True)]
+    configs = [("uniform", "uniform", False, 0.0), ("full", learned, False, 0.0), ("local", learned, True, 0.0)]
+    configs += [(f"reach {w:g}", learned, True, w) for w in args.core_reach]
     rows, load = [], [os.getloadavg()[0]]
     t0 = time.perf_counter()
     for p in range(args.problems):
@@ -76,9 +80,9 @@ def main(argv=None) -> int:
         base = env.unwrapped
         for j, n in enumerate(args.samples):
             run_seed = evaluation_run_seed(seed, j)
-            for name, spec, local in configs:
+            for name, spec, local, reach in configs:
                 rows.append({"problem": seed, "n": n, "config": name,
-                             **run_one(base.problem, base, spec, model, run_seed, n, local)})
+                             **run_one(base.problem, base, spec, model, run_seed, n, local, reach)})
         load.append(os.getloadavg()[0])
     sweep = []
     for p in range(args.sweep_problems if args.lambdas else 0):
@@ -106,13 +110,13 @@ def main(argv=None) -> int:
              "|---:|---|---:|---:|---:|---:|---:|---:|---:|"]
     for n in args.samples:
         med_uniform = np.median([r["time_s"] for r in rows if r["n"] == n and r["config"] == "uniform"])
-        by = {c: {r["problem"]: r for r in rows if r["n"] == n and r["config"] == c} for c, _, _ in configs}
-        for name, _, _ in configs:
+        by = {c[0]: {r["problem"]: r for r in rows if r["n"] == n and r["config"] == c[0]} for c in configs}
+        for name, *_ in configs:
             rs = list(by[name].values())
             norm = [r["cost"] / best[r["problem"]] for r in rs if r["success"]]
             paired = ""
-            if name == "local":
-                ratio = [r["cost"] / by["full"][p]["cost"] for p, r in by["local"].items()
+            if name not in ("uniform", "full"):
+                ratio = [r["cost"] / by["full"][p]["cost"] for p, r in by[name].items()
                          if r["success"] and by["full"][p]["success"]]
                 paired = f"{np.mean(ratio):.4f}, {np.max(ratio):.3f}" if ratio else "–"
             med = np.median([r["time_s"] for r in rs])

@@ -116,14 +116,16 @@ class Planner(ABC):
             return np.ones(k, dtype=bool)
         return np.asarray(mask, dtype=bool)
 
-    def _radius_graph(self, states, core, radius: float, n_radius: int, local: bool) -> NeighborGraph:
+    def _radius_graph(self, states, core, radius: float, n_radius: int, local: bool,
+                      core_reach: float = 0.0) -> NeighborGraph:
         """The neighbour graph at ``radius`` (the formula's for ``n_radius`` core states), adapted to density.
 
         With ``local`` and some states outside ``core`` (shape (n,) bool: the start, goal states and
         uniform samples), every core-core edge within ``radius`` is kept — the graph the guarantees
         need — and each other edge is kept when within both its ends' own radii
         (:func:`planners.core.density.local_radii`: the formula at the local density, never above
-        ``radius``; :meth:`~planners.core.connection.ConnectionModel.neighbor_graph_local`).
+        ``radius``; :meth:`~planners.core.connection.ConnectionModel.neighbor_graph_local`), an edge
+        with one uniform end within the blend ``core_reach`` of the two radii.
         Otherwise, every edge within ``radius``.
         """
         conn = self.problem.connection
@@ -134,7 +136,7 @@ class Planner(ABC):
         base = self.connection_radius(n_radius, 1.0)
         radii = local_radii(ratio, n_radius, radius, lambda m: radius * self.connection_radius(m, 1.0) / base,
                             conn.ball_dim)
-        return conn.neighbor_graph_local(states, radii, core, radius)
+        return conn.neighbor_graph_local(states, radii, core, radius, core_reach)
 
     def _free_measure(self) -> float:
         """μ(X_free): from the sampler's own estimate (the uniform rejection rate) when it has one,

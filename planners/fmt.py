@@ -85,16 +85,21 @@ class FMTStar(Planner):
             straight lines (whose KD-tree radius query is cheaper than the density estimate; see
             benchmarks/RESULTS.md §10) and for the double integrator with joints (the spacecraft,
             where it cost the learned samples their advantage; see its docstring).
+        core_reach: with ``local_radius``, how far the uniform states reach into crowded
+            neighbourhoods, w in [0, 1]: an edge between a uniform state and a crowded one is kept
+            within ``r_core^w · r_local^(1 − w)`` (0: the crowded end's local radius, the default;
+            1: the full radius). On NarrowPassage w = 0.6 removed the cost loss of local radii on
+            validation problems at ~1.4x uniform's time instead of ~1.05x (benchmarks/RESULTS.md §10).
         max_memory: memory limit of a solve (see :class:`~planners.base.Planner`).
     """
 
     name = "fmt"
-    _param_names = ("eta", "radius", "neighbors", "k", "lazy", "seed", "goal_samples", "local_radius")
+    _param_names = ("eta", "radius", "neighbors", "k", "lazy", "seed", "goal_samples", "local_radius", "core_reach")
 
     def __init__(self, problem: PlanningProblem, sampler: Sampler | None = None, *, seed: RngLike = 0,
                  eta: float | None = None,
                  radius: float | None = None, neighbors: str = "radius", k: int | None = None, lazy="auto",
-                 goal_samples: int = 1, local_radius="auto", max_memory=None):
+                 goal_samples: int = 1, local_radius="auto", core_reach: float = 0.0, max_memory=None):
         if eta is None:
             self.eta = getattr(getattr(problem, "connection", None), "default_eta", 0.5)
         else:
@@ -110,6 +115,9 @@ class FMTStar(Planner):
         if local_radius not in ("auto", True, False):
             raise InvalidInput("local_radius", "'auto', True or False", local_radius)
         self.local_radius = local_radius
+        self.core_reach = positive(core_reach, "core_reach", allow_zero=True)
+        if self.core_reach > 1:
+            raise InvalidInput("core_reach", "a number in [0, 1]", core_reach)
         super().__init__(problem, sampler, seed=seed, goal_samples=goal_samples, max_memory=max_memory)
 
     @staticmethod
@@ -176,7 +184,7 @@ class FMTStar(Planner):
                     used_radius = self.radius or self.connection_radius(n_radius, self._free_measure())
                     core = np.concatenate([[True], uniform, np.ones(goal_states.shape[0], dtype=bool)])
                     local = self.local_radius is True or (self.local_radius == "auto" and conn.local_radius_auto)
-                    fwd = self._radius_graph(states, core, used_radius, n_radius, local)
+                    fwd = self._radius_graph(states, core, used_radius, n_radius, local, self.core_reach)
                 split["neighbors_s"] = time.perf_counter() - t
                 poll()
         except BudgetStop:  # no graph yet, hence no path

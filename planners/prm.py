@@ -62,15 +62,20 @@ class PRMStar(Planner):
             lines). The roadmap keeps every edge between uniform states (and the start and goal
             states) within the radius, so it contains the uniform samples' PRM* roadmap and its
             shortest path is never costlier than that roadmap's.
+        core_reach: with ``local_radius``, how far the uniform states reach into crowded
+            neighbourhoods, w in [0, 1]: an edge between a uniform state and a crowded one is kept
+            within ``r_core^w · r_local^(1 − w)`` (0: the crowded end's local radius, the default;
+            1: the full radius). On NarrowPassage w = 0.6 removed the cost loss of local radii on
+            validation problems at ~1.4x uniform's time instead of ~1.05x (benchmarks/RESULTS.md §10).
         max_memory: memory limit of a solve (see :class:`~planners.base.Planner`).
     """
 
     name = "prm"
-    _param_names = ("eta", "radius", "neighbors", "batch", "seed", "goal_samples", "local_radius")
+    _param_names = ("eta", "radius", "neighbors", "batch", "seed", "goal_samples", "local_radius", "core_reach")
 
     def __init__(self, problem: PlanningProblem, sampler: Sampler | None = None, *, seed: RngLike = 0, eta: float = 0.1,
                  radius: float | None = None, neighbors: str = "radius", batch: int | None = None,
-                 goal_samples: int = 1, local_radius="auto", max_memory=None):
+                 goal_samples: int = 1, local_radius="auto", core_reach: float = 0.0, max_memory=None):
         self.eta = positive(eta, "eta", allow_zero=True)
         self.radius = None if radius is None else positive(radius, "radius")
         if neighbors not in ("radius", "knn"):
@@ -80,6 +85,9 @@ class PRMStar(Planner):
         if local_radius not in ("auto", True, False):
             raise InvalidInput("local_radius", "'auto', True or False", local_radius)
         self.local_radius = local_radius
+        self.core_reach = positive(core_reach, "core_reach", allow_zero=True)
+        if self.core_reach > 1:
+            raise InvalidInput("core_reach", "a number in [0, 1]", core_reach)
         super().__init__(problem, sampler, seed=seed, goal_samples=goal_samples, max_memory=max_memory)
 
     @staticmethod
@@ -184,7 +192,7 @@ class PRMStar(Planner):
             n_radius = self._radius_count(n, n_sampled)
             r = self.radius or self.connection_radius(n_radius, self._free_measure())
             local = self.local_radius is True or (self.local_radius == "auto" and conn.local_radius_auto)
-            graph = self._radius_graph(states, core, r, n_radius, local)
+            graph = self._radius_graph(states, core, r, n_radius, local, self.core_reach)
         src, dst = graph.sources(), graph.indices
         # node ids are stable across batches (start, goal states, then samples in draw order),
         # so an edge key identifies the same edge in every batch; reuse earlier checks

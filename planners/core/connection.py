@@ -80,14 +80,16 @@ class ConnectionModel(ABC):
         (default: for every model that is not a straight line; see :meth:`neighbor_graph_local`)."""
         return not self.straight
 
-    def neighbor_graph_local(self, states, radii, core, core_radius: float) -> NeighborGraph:
+    def neighbor_graph_local(self, states, radii, core, core_radius: float, core_reach: float = 0.0) -> NeighborGraph:
         """Neighbourhoods that adapt to density, around a core graph that is kept whole.
 
         Every directed edge ``i -> j`` (i != j) between two ``core`` states with ``cost <= core_radius``,
-        and every other one with ``cost <= min(radii[i], radii[j])`` (within both ends' radii; the
-        radii are first clipped to ``core_radius``). So the graph lies between the core states' own
-        radius graph and the full graph at ``core_radius``: it drops only edges with a non-core end
-        whose cost exceeds one of its ends' radii.
+        every edge between two other states with ``cost <= min(radii[i], radii[j])`` (within both
+        ends' radii; the radii are first clipped to ``core_radius``), and every edge between a core
+        state and another state ``o`` with ``cost <= core_radius^w · radii[o]^(1 − w)``, ``w`` =
+        ``core_reach`` in [0, 1] (0: the other end's radius, as between two other states; 1: the
+        core radius). So the graph lies between the core states' own radius graph and the full
+        graph at ``core_radius``: it drops only edges with a non-core end.
 
         Models with the hooks ``_local_embedding`` and ``_local_costs`` (straight lines, the double
         integrator) examine only those pairs, a radius level at a time (:func:`local_pairs`: keep the
@@ -98,6 +100,7 @@ class ConnectionModel(ABC):
             radii: shape (n,), each state's radius (> 0).
             core: shape (n,) bool, the states whose mutual edges are all kept.
             core_radius: the radius of the core graph.
+            core_reach: how far core states reach into the others' neighbourhoods (``w`` above).
 
         Example:
             >>> import numpy as np
@@ -112,13 +115,16 @@ class ConnectionModel(ABC):
         core = np.broadcast_to(np.asarray(core, dtype=bool), (n,))
         core_radius = float(core_radius)
         radii = np.minimum(np.broadcast_to(np.asarray(radii, dtype=np.float64), (n,)), core_radius)
+        reach = float(core_reach)
+        if not 0.0 <= reach <= 1.0:
+            raise InvalidInput("core_reach", "a number in [0, 1]", core_reach)
         if not hasattr(self, "_local_embedding"):
             full = self.neighbor_graph(states, core_radius)
             src = full.sources()
-            keep = (core[src] & core[full.indices]) | (full.costs <= np.minimum(radii[src], radii[full.indices]))
+            keep = full.costs <= local_thresholds(radii, core, core_radius, reach, src, full.indices)
             return NeighborGraph.from_edges(n, src[keep], full.indices[keep], full.costs[keep])
         src, dst, cost = [np.zeros(0, dtype=np.int64)], [np.zeros(0, dtype=np.int64)], [np.zeros(0)]
-        for i, j, rho in local_pairs(lambda r: self._local_embedding(states, r), radii, core, core_radius):
+        for i, j, rho in local_pairs(lambda r: self._local_embedding(states, r), radii, core, core_radius, reach):
             fwd, rev = self._local_costs(states, i, j, rho)
             kf, kr = np.isfinite(fwd), np.isfinite(rev)
             src += [i[kf], j[kr]]
@@ -223,7 +229,23 @@ def pairs_in_blocks(z, radius: float, target_pairs: int = 1 << 15):
 LOCAL_BLOCK_ROWS = 4096
 
 
-def local_pairs(embed, radii, core, core_radius: float):
+def local_thresholds(radii, core, core_radius: float, core_reach: float, i, j) -> np.ndarray:
+    """The largest cost :meth:`ConnectionModel.neighbor_graph_local` keeps for each pair ``i[e] - j[e]``.
+
+    Example:
+        >>> import numpy as np
+        >>> from planners.core.connection import local_thresholds
+        >>> radii, core = np.array([1.0, 0.25, 0.5]), np.array([True, False, False])
+        >>> local_thresholds(radii, core, 1.0, 0.5, np.array([0, 0, 1]), np.array([0, 1, 2])).tolist()
+        [1.0, 0.5, 0.25]
+    """
+    ci, cj = core[i], core[j]
+    other = np.where(ci, radii[j], radii[i])
+    mixed = core_radius ** core_reach * other ** (1.0 - core_reach)
+    return np.where(ci & cj, core_radius, np.where(ci | cj, mixed, np.minimum(radii[i], radii[j])))
+
+
+def local_pairs(embed, radii, core, core_radius: float, core_reach: float = 0.0):
     """The pairs :meth:`ConnectionModel.neighbor_graph_local` examines, each once, as ``(i, j, rho)`` blocks.
 
     ``embed(rho)`` gives ``(z, q)``: points (n, k) such that any pair with a cost <= rho (either way)
@@ -231,9 +253,13 @@ def local_pairs(embed, radii, core, core_radius: float):
     themselves and the states of that radius among themselves; each smaller level ``rho`` pairs its
     states with each other and with the states of larger radius, leaving out core-core pairs. So a
     pair is examined at the smaller of its two radii, or at ``core_radius`` when both ends are core.
+    With ``core_reach`` w > 0 a pair of a core state and a state of radius ``rho`` is examined at
+    ``core_radius^w · rho^(1 − w)`` instead (w = 1: every pair with a core end at the core radius).
     The deadline is polled between blocks.
     """
+    blend = float(core_reach)
     top_set = core | (radii == core_radius)
+    ci = np.flatnonzero(core)
     for rho in np.unique(np.append(radii, core_radius))[::-1]:  # from core_radius down
         rho = float(rho)
         z, q = embed(rho)
@@ -243,19 +269,32 @@ def local_pairs(embed, radii, core, core_radius: float):
             p = cKDTree(z[within]).query_pairs(q, output_type="ndarray")
             i, j = within[p[:, 0]], within[p[:, 1]]
             both_core = core[i] & core[j]
-            keep = both_core | ((radii[i] == rho) & (radii[j] == rho)) if top else ~both_core
+            if not top:
+                keep = ~both_core
+            elif blend > 0:  # pairs with one core end come from the blended block below
+                keep = both_core | ((radii[i] == rho) & (radii[j] == rho) & ~core[i] & ~core[j])
+            else:
+                keep = both_core | ((radii[i] == rho) & (radii[j] == rho))
             yield np.ascontiguousarray(i[keep], dtype=np.int64), np.ascontiguousarray(j[keep], dtype=np.int64), rho
             budget.poll()
-        a = np.flatnonzero(radii == rho)
-        b = np.flatnonzero(radii > rho)
-        if a.size and b.size:
-            tree_b = cKDTree(z[b])
+        a = np.flatnonzero((radii == rho) & ~core) if blend > 0 else np.flatnonzero(radii == rho)
+        b = np.flatnonzero((radii > rho) & ~core) if blend > 0 else np.flatnonzero(radii > rho)
+        blocks = [(b, rho, z, q)] if b.size else []
+        if blend > 0 and ci.size:
+            rho_c = core_radius ** blend * rho ** (1.0 - blend)
+            zc, qc = embed(rho_c)
+            blocks.append((ci, rho_c, zc, qc))
+        for other, level, zz, qq in blocks:
+            if not a.size:
+                break
+            tree_b = cKDTree(zz[other])
             for lo in range(0, a.size, LOCAL_BLOCK_ROWS):
                 rows = a[lo:lo + LOCAL_BLOCK_ROWS]
-                found = cKDTree(z[rows]).sparse_distance_matrix(tree_b, q, output_type="ndarray")
-                i, j = rows[found["i"]], b[found["j"]]
+                found = cKDTree(zz[rows]).sparse_distance_matrix(tree_b, qq, output_type="ndarray")
+                i, j = rows[found["i"]], other[found["j"]]
                 keep = ~(core[i] & core[j])
-                yield np.ascontiguousarray(i[keep], dtype=np.int64), np.ascontiguousarray(j[keep], dtype=np.int64), rho
+                yield (np.ascontiguousarray(i[keep], dtype=np.int64), np.ascontiguousarray(j[keep], dtype=np.int64),
+                       level)
                 budget.poll()
 
 

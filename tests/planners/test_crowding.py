@@ -51,12 +51,17 @@ def crowded_states(problem, n, seed=0):
     return x, mix.last_uniform
 
 
-def brute_force_edges(conn, states, radii, core, core_radius):
+def brute_force_edges(conn, states, radii, core, core_radius, core_reach=0.0):
     """The rule of ``neighbor_graph_local``, over every ordered pair: {(i, j): cost}."""
     n = states.shape[0]
     i, j = np.nonzero(~np.eye(n, dtype=bool))
     c = conn.costs(states[i], states[j])
-    keep = np.where(core[i] & core[j], c <= core_radius, c <= np.minimum(radii[i], radii[j]))
+    r = np.minimum(radii, core_radius)
+    one_core = core[i] ^ core[j]
+    other = np.where(core[i], r[j], r[i])
+    keep = np.where(core[i] & core[j], c <= core_radius,
+                    np.where(one_core, c <= core_radius ** core_reach * other ** (1 - core_reach),
+                             c <= np.minimum(r[i], r[j])))
     return dict(zip(zip(i[keep].tolist(), j[keep].tolist()), c[keep].tolist()))
 
 
@@ -78,7 +83,8 @@ CASES = {
 
 
 @pytest.mark.parametrize("name", list(CASES))
-def test_local_graph_is_the_brute_force_rule_and_keeps_every_core_edge(name):
+@pytest.mark.parametrize("reach", [0.0, 0.6, 1.0])
+def test_local_graph_is_the_brute_force_rule_and_keeps_every_core_edge(name, reach):
     make, conn = CASES[name]
     problem = make()
     states, core = crowded_states(problem, 240, seed=3)
@@ -88,15 +94,17 @@ def test_local_graph_is_the_brute_force_rule_and_keeps_every_core_edge(name):
     radii = local_radii(ratio, int(core.sum()), core_radius,
                         lambda m: FMTStar(problem).connection_radius(m, problem.space.measure), conn.ball_dim)
     assert radii.max() <= core_radius and np.unique(radii).size > 2
-    got = graph_edges(conn.neighbor_graph_local(states, radii, core, core_radius))
-    want = brute_force_edges(conn, states, radii, core, core_radius)
+    got = graph_edges(conn.neighbor_graph_local(states, radii, core, core_radius, reach))
+    want = brute_force_edges(conn, states, radii, core, core_radius, reach)
     missing, extra = same_edges(got, want)
     assert not missing and not extra, (sorted(missing)[:5], sorted(extra)[:5])
     # the guarantee, stated on its own: every core pair within the core radius is an edge, with its cost
     full = graph_edges(conn.neighbor_graph(states, core_radius))
     core_pairs = {e: c for e, c in full.items() if core[e[0]] and core[e[1]]}
     assert core_pairs and all(e in got and got[e] == c for e, c in core_pairs.items())
-    assert set(got) <= set(full) and len(got) < 0.8 * len(full)                 # and the crowd lost edges
+    assert set(got) <= set(full) and len(got) < (0.8 if reach < 1 else 1.0) * len(full)   # the crowd lost edges
+    if reach > 0:                             # a core end reaches further: a supergraph of reach 0's graph
+        assert set(graph_edges(conn.neighbor_graph_local(states, radii, core, core_radius))) < set(got)
 
 
 class _NoHooks(ConnectionModel):
@@ -115,14 +123,17 @@ class _NoHooks(ConnectionModel):
         return self.inner.discretize(a, b, resolution)
 
 
-def test_models_without_hooks_get_the_same_graph():
+@pytest.mark.parametrize("reach", [0.0, 0.6])
+def test_models_without_hooks_get_the_same_graph(reach):
     problem = ten_boxes()
     states, core = crowded_states(problem, 300, seed=5)
     ratio = crowding_ratios(states, core, problem.space.low, problem.space.extent)
     radii = local_radii(ratio, int(core.sum()), 0.2, lambda m: 0.2 * (1000 / m) ** 0.5, 2)
-    a = graph_edges(StraightLine(2).neighbor_graph_local(states, radii, core, 0.2))
-    b = graph_edges(_NoHooks().neighbor_graph_local(states, radii, core, 0.2))
+    a = graph_edges(StraightLine(2).neighbor_graph_local(states, radii, core, 0.2, reach))
+    b = graph_edges(_NoHooks().neighbor_graph_local(states, radii, core, 0.2, reach))
     assert a == b
+    with pytest.raises(InvalidInput, match="core_reach"):
+        StraightLine(2).neighbor_graph_local(states, radii, core, 0.2, 1.5)
 
 
 def test_samplers_say_which_states_are_uniform():
@@ -174,9 +185,9 @@ def test_fmt_graph_keeps_the_uniform_radius_graph(name, monkeypatch):
     seen = {}
     build = problem.connection.neighbor_graph_local
 
-    def recording(states, radii, core, core_radius):
+    def recording(states, radii, core, core_radius, core_reach=0.0):
         seen.update(states=states, core=np.asarray(core), radius=core_radius)
-        seen["graph"] = build(states, radii, core, core_radius)
+        seen["graph"] = build(states, radii, core, core_radius, core_reach)
         return seen["graph"]
 
     monkeypatch.setattr(problem.connection, "neighbor_graph_local", recording)
@@ -207,6 +218,21 @@ def test_auto_adapts_only_off_straight_lines_and_uniform_samples_change_nothing(
 def test_local_radius_is_validated():
     with pytest.raises(InvalidInput, match="local_radius"):
         FMTStar(ten_boxes(), local_radius="yes")
+    for cls in (FMTStar, PRMStar):
+        for bad in (-0.1, 1.5):
+            with pytest.raises(InvalidInput, match="core_reach"):
+                cls(ten_boxes(), core_reach=bad)
+
+
+def test_core_reach_adds_edges_with_a_uniform_end_and_plans():
+    problem = double_integrator_problem()
+    base = _crowded_fmt(problem).solve(n_samples=200)
+    reach = _crowded_fmt(problem, core_reach=0.6).solve(n_samples=200)
+    full = _crowded_fmt(problem, local_radius=False).solve(n_samples=200)
+    check_result(problem, reach)
+    assert base.info["n_edges"] < reach.info["n_edges"] < full.info["n_edges"]
+    prm = _crowded_fmt(problem, cls=PRMStar, core_reach=0.6).solve(n_samples=200)
+    check_result(problem, prm)
 
 
 def _conformance_cases():

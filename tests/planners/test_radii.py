@@ -55,9 +55,9 @@ def test_radii_used_by_solve_are_unchanged(name, expected):
 
     build_local = problem.connection.neighbor_graph_local
 
-    def recording_local(states, radii, core, core_radius):  # density-adapted graphs: the radius is the core's
+    def recording_local(states, radii, core, core_radius, core_reach=0.0):  # density-adapted: the core's radius
         seen.append(float(core_radius))
-        return build_local(states, radii, core, core_radius)
+        return build_local(states, radii, core, core_radius, core_reach)
 
     problem.connection.neighbor_graph = recording
     problem.connection.neighbor_graph_local = recording_local
