@@ -46,6 +46,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--checkpoint-every", type=int, default=2000)
     parser.add_argument("--log-every", type=int, default=500)
     parser.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's)")
+    parser.add_argument("--device", default="cpu",
+                        help="torch device to train on: cpu (default) or cuda[:i] (untested: no GPU was available "
+                             "to the sessions so far)")
     parser.add_argument("--tensorboard", metavar="DIR", default=None, help="write TensorBoard logs here")
     parser.add_argument("--no-progress", action="store_true")
     add_max_memory(parser)
@@ -62,7 +65,8 @@ def run(args) -> int:
                          batch_size=args.batch_size, lr=args.lr, beta=args.beta, latent_dim=args.latent_dim,
                          hidden=int_list(args.hidden, "--hidden"), dropout=args.dropout, seed=args.seed,
                          val_fraction=args.val_fraction, checkpoint_every=args.checkpoint_every,
-                         log_every=args.log_every, tensorboard_dir=args.tensorboard, num_threads=args.threads)
+                         log_every=args.log_every, tensorboard_dir=args.tensorboard, num_threads=args.threads,
+                         device=args.device)
     final = result.final
     val = (f"held-out loss {final['val_loss']:.4f}, negative ELBO {final['val_nelbo']:.3f} nats" if final
            else "no held-out split")

@@ -92,6 +92,12 @@ class RLConfig:
         positive_int(self.torch_threads, "torch_threads")
         if self.device not in ("auto", "cpu", "cuda"):
             raise InvalidInput("device", "auto, cpu or cuda", self.device)
+        if self.device == "cuda":  # stable-baselines3 would fall back to the CPU without a word
+            import torch
+
+            if not torch.cuda.is_available():
+                raise InvalidInput("device", "a device this machine has (torch.cuda.is_available() is False here; "
+                                   "use 'cpu' or 'auto')", self.device)
         if self.env_kwargs is None:
             self.env_kwargs = dict(DEFAULT_ENV_KWARGS)
         if not isinstance(self.env_kwargs, dict):

@@ -175,9 +175,12 @@ class TrainConfig:
         if self.tensorboard_dir is not None:
             self.tensorboard_dir = os.fspath(self.tensorboard_dir)
         try:
-            torch.device(self.device)
+            dev = torch.device(self.device)
         except (RuntimeError, TypeError):
             raise InvalidInput("device", "a torch device such as 'cpu' or 'cuda'", self.device) from None
+        if dev.type == "cuda" and not torch.cuda.is_available():
+            raise InvalidInput("device", "a device this machine has (torch.cuda.is_available() is False here; "
+                               "use 'cpu')", self.device)
         self.device = str(self.device)
         if self.grid_shape is not None:
             self.grid_shape = int_tuple(self.grid_shape, "grid_shape")
