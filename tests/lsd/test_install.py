@@ -8,6 +8,7 @@ editable install of it can be found: only what the wheel holds.
 from __future__ import annotations
 
 import os
+import shutil
 import subprocess
 import sys
 import sysconfig
@@ -18,13 +19,23 @@ import pytest
 from lsd.shipped import MODELS
 
 ROOT = Path(__file__).resolve().parents[2]
+#: The top-level packages pyproject.toml lists (with their subpackages and package data).
+PACKAGES = ("planners", "lsd_envs", "wrappers", "lsd")
 
 
 @pytest.mark.slow
 def test_a_regular_install_ships_the_models_and_runs_the_demo(tmp_path):
     site = tmp_path / "site"
+    # built from a copy of the sources: a checkout's stale build/ folder (setuptools reuses what it holds) must
+    # not put files into the wheel that the tree no longer has
+    source = tmp_path / "source"
+    for name in PACKAGES:
+        shutil.copytree(ROOT / name, source / name, ignore=shutil.ignore_patterns("__pycache__", "*.pyc", "*.nbi",
+                                                                                   "*.nbc", "checkpoints"))
+    for name in ("pyproject.toml", "README.md"):
+        shutil.copy2(ROOT / name, source / name)
     build = subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation",
-                            "--target", str(site), str(ROOT)], capture_output=True, text=True, timeout=300)
+                            "--target", str(site), str(source)], capture_output=True, text=True, timeout=300)
     assert build.returncode == 0, build.stderr
     # every model lsd.shipped names (the demo's and the experiments'), and the RL policies' folder
     assert sorted(p.name for p in (site / "lsd" / "models").iterdir()) == sorted([*MODELS, "policies"])
