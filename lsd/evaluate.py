@@ -75,6 +75,8 @@ class EvalConfig:
             ``controller:random``): one rollout row per problem each (:mod:`lsd.rl.evaluation`);
             ``rl-rollouts:λ`` rolls out the first policy folder.
         plots: write ``convergence.png`` (how the results are shown, not part of the record).
+        planner_kwargs: keyword arguments of the planner's constructor (``{"informed": True}`` for
+            RRT*, ``{"core_reach": 0.6}`` for FMT*, ...); part of the record when not empty.
     """
 
     env_id: str
@@ -92,6 +94,7 @@ class EvalConfig:
     torch_threads: int = 1
     rl: list[str] = field(default_factory=list)
     plots: bool = True
+    planner_kwargs: dict = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         if self.env_id not in ENVS:
@@ -122,6 +125,12 @@ class EvalConfig:
             raise InvalidInput("time_limit", "a positive number of seconds", self.time_limit)
         if not isinstance(self.env_kwargs, dict):
             raise InvalidInput("env_kwargs", "a dict of keyword arguments", self.env_kwargs)
+        if not isinstance(self.planner_kwargs, dict) or not all(isinstance(k, str) for k in self.planner_kwargs):
+            raise InvalidInput("planner_kwargs", "a dict of keyword arguments", self.planner_kwargs)
+        reserved = {"problem", "sampler", "seed"} & set(self.planner_kwargs)
+        if reserved:
+            raise InvalidInput("planner_kwargs", "options other than problem, sampler and seed (the evaluation "
+                               "sets those)", sorted(reserved))
         check_output_dir(self.out, "out")
 
     def sampler_specs(self) -> list[SamplerSpec]:
@@ -135,7 +144,7 @@ class EvalConfig:
     def record(self) -> dict:
         """What defines the evaluation's results (``eval_config.json``): everything but where and how fast."""
         return {k: v for k, v in asdict(self).items() if k not in ("workers", "out", "torch_threads", "plots")
-                and not (k == "rl" and not v)}
+                and not (k in ("rl", "planner_kwargs") and not v)}
 
 
 def read_problem_file(path) -> list[dict]:
@@ -181,7 +190,8 @@ def evaluate_problem(task: dict) -> list[dict]:
             learned = getattr(sampler, "primary", None)
             started = time.perf_counter()
             try:
-                result = cls(problem, sampler, seed=seed).solve(n_samples=n, time_limit=task.get("time_limit"))
+                result = cls(problem, sampler, seed=seed, **task.get("planner_kwargs", {})).solve(
+                    n_samples=n, time_limit=task.get("time_limit"))
             except SamplerExhausted as err:  # the model draws almost nothing valid here: this run is not solved
                 rows.append(_exhausted_row(task, text, n, err, time.perf_counter() - started))
                 continue
@@ -200,6 +210,16 @@ def evaluate_problem(task: dict) -> list[dict]:
     return rows
 
 
+def make_planner(config: EvalConfig, problem):
+    """The evaluation's planner on ``problem`` with ``config.planner_kwargs``; an option the planner does not
+    take is an :class:`InvalidInput` naming it (its own checks name bad values)."""
+    cls = planner_class(config.planner)
+    try:
+        return cls(problem, **config.planner_kwargs)
+    except TypeError as err:
+        raise InvalidInput("planner_kwargs", f"options of {cls.__name__} ({err})", config.planner_kwargs) from None
+
+
 def check_memory(config: EvalConfig, problems: list[dict] | None = None) -> None:
     """Refuse, before any work, a largest budget whose planner runs cannot fit in memory (on the first problem).
 
@@ -212,7 +232,7 @@ def check_memory(config: EvalConfig, problems: list[dict] | None = None) -> None
             env.reset(seed=0, options={"problem": problems[0]})
         else:
             env.reset(seed=config.first_seed)
-        planner = planner_class(config.planner)(env.unwrapped.problem)
+        planner = make_planner(config, env.unwrapped.problem)
         try:
             planner.check_memory(max(config.budgets))
         except MemoryLimitExceeded as err:
@@ -291,6 +311,7 @@ def _evaluate(config: EvalConfig, specs, out: Path, parts: Path, progress: bool,
     tasks = [{"index": i, "seed": config.first_seed + i, "env_id": config.env_id, "samplers": [s.text for s in specs],
               "budgets": [int(b) for b in config.budgets], "planner": config.planner, "model": config.model,
               "time_limit": config.time_limit, "env_kwargs": config.env_kwargs, "rl": config.rl,
+              "planner_kwargs": config.planner_kwargs,
               "problem_json": problems[i] if problems is not None else None}
              for i in range(count) if not _part_done(parts, i)]
     runner = JobRunner(workers=config.workers, progress=progress, desc=f"evaluate {config.env_id}",

@@ -3,16 +3,18 @@
 from __future__ import annotations
 
 import argparse
+import json
 
 from lsd.cli.common import add_max_memory, apply_max_memory, int_list, names_list
 from lsd.evaluate import EvalConfig, run_evaluation
 from lsd.ompl_db import write_ompl_db
 from lsd.outputs import check_output_file
 from lsd.results import summary_markdown
+from planners.errors import InvalidInput
 from planners.registry import PLANNERS
 
 #: EvalConfig parameter -> flag, where the names differ
-FLAGS = {"env_id": "--env", "budgets": "--samples"}
+FLAGS = {"env_id": "--env", "budgets": "--samples", "planner_kwargs": "--planner-option"}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -21,6 +23,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--samplers", default="uniform,hybrid,learned:0.5",
                         help="comma-separated: uniform, hybrid, learned:λ[:decay] (default uniform,hybrid,learned:0.5)")
     parser.add_argument("--planner", default="fmt", choices=sorted(PLANNERS), help="planner (default fmt)")
+    parser.add_argument("--planner-option", action="append", default=[], metavar="KEY=VALUE",
+                        help="a planner constructor option, VALUE read as JSON when it parses (true, 0.6, \"auto\"), "
+                             "else as text: e.g. informed=true for rrt, core_reach=0.6 or local_radius=false for "
+                             "fmt; repeatable")
     parser.add_argument("--samples", default="50,100,200,500,1000,2000", help="comma-separated sample budgets")
     parser.add_argument("--problems", type=int, default=100, help="number of problems (default 100)")
     parser.add_argument("--first-seed", type=int, default=0, help="seed of the first problem (default 0)")
@@ -39,12 +45,27 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_max_memory(parser)
 
 
+def planner_options(items: list[str]) -> dict:
+    """``KEY=VALUE`` texts as keyword arguments (each VALUE as JSON when it parses, else as the text)."""
+    out = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        if not sep or not key.strip().isidentifier():
+            raise InvalidInput("--planner-option", "KEY=VALUE with KEY a planner argument name", item)
+        try:
+            out[key.strip()] = json.loads(value)
+        except json.JSONDecodeError:
+            out[key.strip()] = value
+    return out
+
+
 def run(args) -> int:
     apply_max_memory(args.max_memory)
     config = EvalConfig(env_id=args.env, samplers=names_list(args.samplers, "--samplers"),
                         budgets=int_list(args.samples, "--samples"), problems=args.problems, planner=args.planner,
                         first_seed=args.first_seed, problem_file=args.problem_file, model=args.model,
-                        workers=args.workers, out=args.out, time_limit=args.time_limit, rl=args.rl)
+                        workers=args.workers, out=args.out, time_limit=args.time_limit, rl=args.rl,
+                        planner_kwargs=planner_options(args.planner_option))
     ompl_db = check_output_file(args.ompl_db, "--ompl-db") if args.ompl_db else None
     rows = run_evaluation(config, progress=not args.quiet, overwrite=args.overwrite)
     if ompl_db is not None:

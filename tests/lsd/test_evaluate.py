@@ -100,3 +100,32 @@ def test_time_s_never_includes_compilation(tmp_path):
     times = json.loads(run.stdout.splitlines()[-1])
     later = sorted(times[1:])[len(times[1:]) // 2]
     assert times[0] <= 3 * later + 0.05, times
+
+
+def test_planner_options_reach_the_planner_and_the_record(tmp_path, capsys):
+    from lsd.cli import main
+
+    out = tmp_path / "informed"
+    assert main(["evaluate", "--env", "lsd/Geometric2D-v0", "--planner", "rrt", "--samplers", "uniform",
+                 "--samples", "300", "--problems", "2", "--first-seed", "3", "--out", str(out), "--quiet",
+                 "--planner-option", "informed=true", "--planner-option", "goal_bias=0.1"]) == 0
+    record = json.loads((out / "eval_config.json").read_text())
+    assert record["planner_kwargs"] == {"informed": True, "goal_bias": 0.1}
+    plain = EvalConfig("lsd/Geometric2D-v0", ["uniform"], [300], problems=2, first_seed=3, planner="rrt",
+                       out=str(tmp_path / "plain"))
+    assert "planner_kwargs" not in plain.record()                      # records made before stay the same
+    a = {(r["problem"]): r["cost"] for r in read_results(out / "results.csv")}
+    b = {(r["problem"]): r["cost"] for r in run_evaluation(plain, progress=False)}
+    assert a.keys() == b.keys() and a != b                             # the option changed the runs
+    # resuming with other options is refused; unknown options and bad values are named
+    other = EvalConfig("lsd/Geometric2D-v0", ["uniform"], [300], problems=2, first_seed=3, planner="rrt",
+                       out=str(out), planner_kwargs={"informed": False, "goal_bias": 0.1})
+    with pytest.raises(InvalidInput, match="out"):
+        run_evaluation(other, progress=False)
+    capsys.readouterr()
+    for option, says in (("warp=9", "--planner-option"), ("informed=maybe", "informed"), ("nokey", "--planner-option"),
+                         ("seed=3", "--planner-option")):
+        assert main(["evaluate", "--env", "lsd/Geometric2D-v0", "--planner", "rrt", "--samplers", "uniform",
+                     "--samples", "300", "--problems", "1", "--out", str(tmp_path / "bad"), "--quiet",
+                     "--planner-option", option]) == 2
+        assert says in capsys.readouterr().err
