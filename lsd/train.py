@@ -171,9 +171,12 @@ def train_model(env_id: str, data, out, *, dependent: int = 1, recon_weights="au
             x, y = dependent_rows(x, y, group, dependent)
         else:  # the training and the held-out rows each on their own, so n_val counts the latter's sets
             cut = x.shape[0] - n_val
-            (xt, yt), (xv, yv) = (dependent_rows(x[:cut], y[:cut], group[:cut], dependent),
-                                  dependent_rows(x[cut:], y[cut:], group[cut:], dependent))
-            x, y, n_val = np.concatenate([xt, xv]), np.concatenate([yt, yv]), xv.shape[0]
+            xt, yt = dependent_rows(x[:cut], y[:cut], group[:cut], dependent)
+            if n_val:
+                xv, yv = dependent_rows(x[cut:], y[cut:], group[cut:], dependent)
+                x, y, n_val = np.concatenate([xt, xv]), np.concatenate([yt, yv]), xv.shape[0]
+            else:
+                x, y = xt, yt
         if x.shape[0] < 10:
             longest = int(np.unique(group, return_counts=True)[1].max())
             raise InvalidInput("dependent", f"at most {longest} (the states of one solution in {data}) and "

@@ -115,6 +115,8 @@ class FMTStar(Planner):
         if local_radius not in ("auto", True, False):
             raise InvalidInput("local_radius", "'auto', True or False", local_radius)
         self.local_radius = local_radius
+        if isinstance(core_reach, (bool, np.bool_)):
+            raise InvalidInput("core_reach", "a number in [0, 1]", core_reach)
         self.core_reach = positive(core_reach, "core_reach", allow_zero=True)
         if self.core_reach > 1:
             raise InvalidInput("core_reach", "a number in [0, 1]", core_reach)

@@ -52,6 +52,8 @@ def planner_options(items: list[str]) -> dict:
         key, sep, value = item.partition("=")
         if not sep or not key.strip().isidentifier():
             raise InvalidInput("--planner-option", "KEY=VALUE with KEY a planner argument name", item)
+        if key.strip() in out:
+            raise InvalidInput("--planner-option", f"each KEY once ({key.strip()} is given twice)", item)
         try:
             out[key.strip()] = json.loads(value)
         except json.JSONDecodeError:

@@ -85,7 +85,8 @@ class ConnectionModel(ABC):
 
         Every directed edge ``i -> j`` (i != j) between two ``core`` states with ``cost <= core_radius``,
         every edge between two other states with ``cost <= min(radii[i], radii[j])`` (within both
-        ends' radii; the radii are first clipped to ``core_radius``), and every edge between a core
+        ends' radii; the radii are first clipped to ``core_radius``, and a core state's radius is
+        ``core_radius`` whatever ``radii`` says), and every edge between a core
         state and another state ``o`` with ``cost <= core_radius^w · radii[o]^(1 − w)``, ``w`` =
         ``core_reach`` in [0, 1] (0: the other end's radius, as between two other states; 1: the
         core radius). So the graph lies between the core states' own radius graph and the full
@@ -114,7 +115,9 @@ class ConnectionModel(ABC):
         n = states.shape[0]
         core = np.broadcast_to(np.asarray(core, dtype=bool), (n,))
         core_radius = float(core_radius)
-        radii = np.minimum(np.broadcast_to(np.asarray(radii, dtype=np.float64), (n,)), core_radius)
+        # a core state's radius is the core radius (the rule never shrinks one): clip the others to it
+        radii = np.where(core, core_radius, np.minimum(np.broadcast_to(np.asarray(radii, dtype=np.float64), (n,)),
+                                                       core_radius))
         reach = float(core_reach)
         if not 0.0 <= reach <= 1.0:
             raise InvalidInput("core_reach", "a number in [0, 1]", core_reach)
@@ -241,8 +244,14 @@ def local_thresholds(radii, core, core_radius: float, core_reach: float, i, j) -
     """
     ci, cj = core[i], core[j]
     other = np.where(ci, radii[j], radii[i])
-    mixed = core_radius ** core_reach * other ** (1.0 - core_reach)
+    levels, inverse = np.unique(other, return_inverse=True)   # the same scalar formula as local_pairs' levels
+    mixed = np.array([blended_radius(core_radius, float(r), core_reach) for r in levels])[inverse].reshape(other.shape)
     return np.where(ci & cj, core_radius, np.where(ci | cj, mixed, np.minimum(radii[i], radii[j])))
+
+
+def blended_radius(core_radius: float, radius: float, core_reach: float) -> float:
+    """``core_radius^w · radius^(1 − w)``: how far a core state and a state of ``radius`` are connected."""
+    return float(core_radius) ** core_reach * float(radius) ** (1.0 - core_reach)
 
 
 def local_pairs(embed, radii, core, core_radius: float, core_reach: float = 0.0):
@@ -281,7 +290,7 @@ def local_pairs(embed, radii, core, core_radius: float, core_reach: float = 0.0)
         b = np.flatnonzero((radii > rho) & ~core) if blend > 0 else np.flatnonzero(radii > rho)
         blocks = [(b, rho, z, q)] if b.size else []
         if blend > 0 and ci.size:
-            rho_c = core_radius ** blend * rho ** (1.0 - blend)
+            rho_c = blended_radius(core_radius, rho, blend)
             zc, qc = embed(rho_c)
             blocks.append((ci, rho_c, zc, qc))
         for other, level, zz, qq in blocks:

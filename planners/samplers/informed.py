@@ -120,11 +120,22 @@ class InformedSet:
 
 
 def _rotation_to(axis: np.ndarray, d: int) -> np.ndarray:
-    """An orthonormal matrix whose first column is ``axis`` normalized (the identity for a zero axis)."""
+    """An orthonormal matrix that maps the first unit vector onto ``axis`` normalized (a Householder
+    reflection; the identity for a zero axis). The spheroid is symmetric, so a reflection serves as well
+    as a rotation.
+
+    Example:
+        >>> import numpy as np
+        >>> from planners.samplers.informed import _rotation_to
+        >>> m = _rotation_to(np.array([0.0, 2.0]), 2)
+        >>> np.allclose(m @ m.T, np.eye(2)), np.allclose(m[:, 0], [0.0, 1.0])
+        (True, True)
+    """
     norm = float(np.linalg.norm(axis))
     if norm == 0.0:
         return np.eye(d)
-    m = np.eye(d)
-    m[:, 0] = axis / norm
-    q, r = np.linalg.qr(m)
-    return q * np.sign(np.diag(r))             # columns signed so the first one is +axis
+    v = np.eye(d)[0] - axis / norm
+    vv = float(v @ v)
+    if vv < 1e-24:                               # the axis is the first unit vector already
+        return np.eye(d)
+    return np.eye(d) - 2.0 * np.outer(v, v) / vv

@@ -124,8 +124,9 @@ def test_planner_options_reach_the_planner_and_the_record(tmp_path, capsys):
         run_evaluation(other, progress=False)
     capsys.readouterr()
     for option, says in (("warp=9", "--planner-option"), ("informed=maybe", "informed"), ("nokey", "--planner-option"),
-                         ("seed=3", "--planner-option")):
+                         ("seed=3", "--planner-option"), ("informed=true --planner-option informed=false", "twice")):
+        options = [w for part in option.split(" --planner-option ") for w in ("--planner-option", part)]
         assert main(["evaluate", "--env", "lsd/Geometric2D-v0", "--planner", "rrt", "--samplers", "uniform",
                      "--samples", "300", "--problems", "1", "--out", str(tmp_path / "bad"), "--quiet",
-                     "--planner-option", option]) == 2
+                     *options]) == 2
         assert says in capsys.readouterr().err

@@ -94,7 +94,9 @@ def test_local_graph_is_the_brute_force_rule_and_keeps_every_core_edge(name, rea
     radii = local_radii(ratio, int(core.sum()), core_radius,
                         lambda m: FMTStar(problem).connection_radius(m, problem.space.measure), conn.ball_dim)
     assert radii.max() <= core_radius and np.unique(radii).size > 2
-    got = graph_edges(conn.neighbor_graph_local(states, radii, core, core_radius, reach))
+    graph = conn.neighbor_graph_local(states, radii, core, core_radius, reach)
+    got = graph_edges(graph)
+    assert graph.n_edges == len(got)                                           # no edge twice
     want = brute_force_edges(conn, states, radii, core, core_radius, reach)
     missing, extra = same_edges(got, want)
     assert not missing and not extra, (sorted(missing)[:5], sorted(extra)[:5])
@@ -121,6 +123,23 @@ class _NoHooks(ConnectionModel):
 
     def discretize(self, a, b, resolution):
         return self.inner.discretize(a, b, resolution)
+
+
+@pytest.mark.parametrize("name", list(CASES))
+@pytest.mark.parametrize("reach", [0.0, 0.6])
+def test_core_states_keep_the_core_radius_whatever_radii_say(name, reach):
+    """Radii below the core radius given for core states change nothing, and no pair is examined twice."""
+    make, conn = CASES[name]
+    problem = make()
+    states, core = crowded_states(problem, 200, seed=4)
+    core_radius = FMTStar(problem).connection_radius(int(core.sum()), problem.space.measure)
+    radii = np.full(len(states), 0.5 * core_radius)
+    proper = np.where(core, core_radius, radii)
+    a = conn.neighbor_graph_local(states, radii, core, core_radius, reach)
+    b = conn.neighbor_graph_local(states, proper, core, core_radius, reach)
+    assert a.n_edges == len(graph_edges(a)) and graph_edges(a) == graph_edges(b)
+    missing, extra = same_edges(graph_edges(a), brute_force_edges(conn, states, proper, core, core_radius, reach))
+    assert not missing and not extra
 
 
 @pytest.mark.parametrize("reach", [0.0, 0.6])
@@ -219,7 +238,7 @@ def test_local_radius_is_validated():
     with pytest.raises(InvalidInput, match="local_radius"):
         FMTStar(ten_boxes(), local_radius="yes")
     for cls in (FMTStar, PRMStar):
-        for bad in (-0.1, 1.5):
+        for bad in (-0.1, 1.5, True):
             with pytest.raises(InvalidInput, match="core_reach"):
                 cls(ten_boxes(), core_reach=bad)
 

@@ -9,7 +9,7 @@ from planners.conformance import check_result
 from planners.core import BallGoal, BoxGoal
 from planners.errors import InvalidInput, SamplerExhausted
 from planners.rrt_star import RRTStar
-from planners.samplers.informed import InformedSet
+from planners.samplers.informed import InformedSet, _rotation_to
 
 
 def _brute(start, goal, cost, x):
@@ -41,6 +41,27 @@ def test_draws_are_uniform_over_exactly_the_informed_set(d):
     foci = np.linalg.norm(pts - start, axis=1) + np.linalg.norm(pts - goal.center, axis=1)
     assert inside.any() and (foci[inside] <= cost + goal.radius + 1e-12).all()
     np.testing.assert_array_equal(s.contains(pts, cost), inside)
+
+
+@pytest.mark.parametrize("axis", [(0.0, 1.0), (0.0, -1.0), (1.0, 0.0), (-1.0, 0.0)])
+def test_axis_aligned_start_goal_pairs_fill_the_whole_spheroid(axis):
+    """The goal straight above, below, left or right of the start: draws spread across the axis too."""
+    start = np.array([0.5, 0.5]) - 0.35 * np.array(axis)
+    goal = BallGoal(np.array([0.5, 0.5]) + 0.35 * np.array(axis), 0.05)
+    s = InformedSet(start, goal, [0, 0], [1, 1])
+    rng = np.random.default_rng(0)
+    x = s.sample(rng, 20_000, 0.8)
+    ref = rng.uniform(0, 1, size=(400_000, 2))
+    ref = ref[_brute(start, goal, 0.8, ref)]
+    assert _brute(start, goal, 0.8, x).all()
+    np.testing.assert_allclose(x.std(axis=0), ref.std(axis=0), rtol=0.03)
+    for d in (2, 3, 4):                                   # the map is orthonormal and sends e1 to the axis
+        for k in range(d):
+            e = np.zeros(d)
+            e[k] = -1.0 if k % 2 else 2.0
+            m = _rotation_to(e, d)
+            np.testing.assert_allclose(m @ m.T, np.eye(d), atol=1e-12)
+            np.testing.assert_allclose(m[:, 0], e / np.linalg.norm(e), atol=1e-12)
 
 
 def test_spheroid_measure_and_the_unbeatable_cost():

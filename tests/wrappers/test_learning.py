@@ -157,6 +157,12 @@ def test_conditioned_decoder_draws_what_sample_numpy_draws():
             model.conditioned(np.zeros((2, model.y_dim)))
         with pytest.raises(InvalidInput, match="y"):
             model.conditioned([np.nan] * model.y_dim)
+        before = decoder.sample_numpy(50, rng=2)
+        with torch.no_grad():                                   # more training: the decoder is a snapshot
+            for param in model.decoder.parameters():
+                param.add_(0.5)
+        np.testing.assert_array_equal(decoder.sample_numpy(50, rng=2), before)
+        assert not np.allclose(model.conditioned(y).sample_numpy(50, rng=2), before)
 
 
 # ---------------------------------------------------------- normalisation

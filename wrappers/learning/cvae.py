@@ -333,7 +333,7 @@ class CVAE(nn.Module):
 
         For many draws on one problem (a planner's sampler): each draw then costs only the
         latent part of the network. Draws equal :meth:`sample_numpy`'s for the same ``rng``.
-        A decoder made before the model's weights change keeps the old weights' share.
+        The decoder is a snapshot: weights changed later (more training) do not reach it; ask again.
 
         Example:
             >>> import numpy as np
@@ -487,7 +487,10 @@ class ConditionedDecoder:
             y_t, single = model._prepare_y(y)
             if not single:
                 raise InvalidInput("y", f"one condition of shape ({model.y_dim},)", f"shape {tuple(y_t.shape)}")
-            self._parts = model._decoder_parts(model._cond(y_t))
+            c_part, w_z_t, middle, w_last_t, b_last = model._decoder_parts(model._cond(y_t))
+            snap = lambda t: t.detach().clone()  # noqa: E731 - a snapshot: later weight updates do not reach it
+            self._parts = (snap(c_part), snap(w_z_t), [(snap(b), snap(w)) for b, w in middle], snap(w_last_t),
+                           snap(b_last))
         self.device = model._ref().device
         self.latent_dim, self.x_dim, self.y_dim = model.latent_dim, model.x_dim, model.y_dim
 

@@ -72,6 +72,9 @@ def test_train_on_two_datasets_records_both_and_holds_out_by_seed(tmp_path):
     assert meta["data_dir"] == [str(tmp_path / "a"), str(tmp_path / "b")]
     assert meta["held_out_rows"] == 5 and meta["rows"] == 60           # seed 8 (of 0-8) held out, 5 states
     assert len(meta["data_manifest_hash"]) == 64
+    assert main(["train", "--env", env, "--data", str(tmp_path / "a"), str(tmp_path / "b"), "--out",
+                 str(tmp_path / "m0"), "--steps", "5", "--hidden", "8", "--dependent", "2", "--val-fraction", "0",
+                 "--threads", "1", "--no-progress"]) == 0                  # dependent sets, nothing held out
     other = generate_dataset(tmp_path / "c", "lsd/Geometric3D-v0", 2, **tiny)
     assert other["complete"]
     assert main(["train", "--env", env, "--data", str(tmp_path / "a"), str(tmp_path / "c"), "--out",
