@@ -3,8 +3,9 @@
 The KD-tree gives the unordered pairs ``i < j`` within the radius; this kernel
 computes each pair's Euclidean length once and writes both directed edges straight
 into CSR arrays, in the order ``NeighborGraph.from_edges`` would give for the
-edge lists ``[i, j] -> [j, i]`` (so the graph is the same one, edge for edge),
-without the edge lists' temporaries.
+edge lists ``[i, j] -> [j, i]`` (the same edges in the same order; the lengths are
+summed coordinate by coordinate, so in d >= 3 they can differ from ``numpy.einsum``'s
+by an ulp or two), without the edge lists' temporaries.
 
 Example:
     >>> import numpy as np
