@@ -139,7 +139,7 @@ def train_model(env_id: str, data, out, *, dependent: int = 1, recon_weights="au
         InvalidInput: a bad setting.
     """
     out = check_output_dir(out, "out")
-    TrainConfig(**train_settings)  # every setting checked before the data are read
+    settings = TrainConfig(**train_settings)  # every setting checked before the data are read
     folders = [data] if isinstance(data, (str, os.PathLike)) else list(data)
     if not folders:
         raise InvalidInput("data", "one dataset folder or more", data)
@@ -160,7 +160,7 @@ def train_model(env_id: str, data, out, *, dependent: int = 1, recon_weights="au
         x, y, meta = loaded[0]
         group, n_val = meta["problem"], None
     else:
-        x, y, group, n_val = union_of_datasets(loaded, TrainConfig(**train_settings).val_fraction)
+        x, y, group, n_val = union_of_datasets(loaded, settings.val_fraction)
     if x.shape[0] < 10:
         raise DatasetError(f"{', '.join(map(os.fspath, folders))}: expected at least 10 rows to train on, "
                            f"got {x.shape[0]}")

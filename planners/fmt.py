@@ -44,7 +44,7 @@ from planners.base import Budget, Planner, draw_samples, extract_path, knn_count
 from planners.core.budget import BudgetStop, deadline, poll
 from planners.core.motion import SegmentBoxValidator
 from planners.core.problem import PlanningProblem
-from planners.core.validation import RngLike, c_array, positive, positive_int
+from planners.core.validation import RngLike, c_array, fraction, positive, positive_int
 from planners.errors import InvalidInput
 from planners.result import PlanResult, Status
 from planners.samplers.base import Sampler
@@ -115,11 +115,7 @@ class FMTStar(Planner):
         if local_radius not in ("auto", True, False):
             raise InvalidInput("local_radius", "'auto', True or False", local_radius)
         self.local_radius = local_radius
-        if isinstance(core_reach, (bool, np.bool_)):
-            raise InvalidInput("core_reach", "a number in [0, 1]", core_reach)
-        self.core_reach = positive(core_reach, "core_reach", allow_zero=True)
-        if self.core_reach > 1:
-            raise InvalidInput("core_reach", "a number in [0, 1]", core_reach)
+        self.core_reach = fraction(core_reach, "core_reach")
         super().__init__(problem, sampler, seed=seed, goal_samples=goal_samples, max_memory=max_memory)
 
     @staticmethod

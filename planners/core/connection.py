@@ -30,6 +30,7 @@ from planners.core import budget, graph, memory
 from planners.core._segment_graph_kernel import segment_graph
 from planners.core._segment_graph_kernel import warm_up as segment_kernel_warm_up
 from planners.core.graph import NeighborGraph
+from planners.core.validation import fraction
 from planners.errors import InvalidInput
 
 
@@ -118,9 +119,7 @@ class ConnectionModel(ABC):
         # a core state's radius is the core radius (the rule never shrinks one): clip the others to it
         radii = np.where(core, core_radius, np.minimum(np.broadcast_to(np.asarray(radii, dtype=np.float64), (n,)),
                                                        core_radius))
-        reach = float(core_reach)
-        if not 0.0 <= reach <= 1.0:
-            raise InvalidInput("core_reach", "a number in [0, 1]", core_reach)
+        reach = fraction(core_reach, "core_reach")
         if not hasattr(self, "_local_embedding"):
             full = self.neighbor_graph(states, core_radius)
             src = full.sources()

@@ -95,6 +95,25 @@ def positive(value: Any, name: str, allow_zero: bool = False) -> float:
     return number
 
 
+def fraction(value: Any, name: str) -> float:
+    """Validate a number in [0, 1] (not a bool) and return it as float.
+
+    Example:
+        >>> from planners.core.validation import fraction
+        >>> fraction(0.6, "core_reach")
+        0.6
+    """
+    if isinstance(value, (bool, np.bool_)):
+        raise InvalidInput(name, "a number in [0, 1]", value)
+    try:
+        number = float(value)
+    except (TypeError, ValueError):
+        raise InvalidInput(name, "a number in [0, 1]", value) from None
+    if not 0.0 <= number <= 1.0:  # NaN fails too
+        raise InvalidInput(name, "a number in [0, 1]", value)
+    return number
+
+
 def positive_int(value: Any, name: str, minimum: int = 1) -> int:
     """Validate an integer >= ``minimum``."""
     if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
