@@ -26,6 +26,9 @@ def test_config_validation():
         EvalConfig("lsd/Geometric2D-v0", ["uniform"], [0]).validate()
     with pytest.raises(InvalidInput, match="planner"):
         EvalConfig("lsd/Geometric2D-v0", ["uniform"], [10], planner="astar").validate()
+    for bad in (["informed"], {1: True}, {"sampler": None}):
+        with pytest.raises(InvalidInput, match="planner_kwargs"):
+            EvalConfig("lsd/Geometric2D-v0", ["uniform"], [10], planner_kwargs=bad)
 
 
 def test_csv_schema_and_resume(tmp_path):

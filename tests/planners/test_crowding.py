@@ -238,7 +238,7 @@ def test_local_radius_is_validated():
     with pytest.raises(InvalidInput, match="local_radius"):
         FMTStar(ten_boxes(), local_radius="yes")
     for cls in (FMTStar, PRMStar):
-        for bad in (-0.1, 1.5, True):
+        for bad in (-0.1, 1.5, True, float("nan"), "half"):
             with pytest.raises(InvalidInput, match="core_reach"):
                 cls(ten_boxes(), core_reach=bad)
 

@@ -72,6 +72,9 @@ def test_spheroid_measure_and_the_unbeatable_cost():
     with pytest.raises(SamplerExhausted):
         s.sample(np.random.default_rng(0), 5, 0.85)
     assert s.sample(np.random.default_rng(0), 0, 1.3).shape == (0, 2)
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(InvalidInput, match="cost"):
+            s.sample(np.random.default_rng(0), 5, bad)
 
 
 def test_other_goals_use_the_ball_around_the_start():

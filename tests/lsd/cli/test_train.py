@@ -79,3 +79,11 @@ def test_train_on_two_datasets_records_both_and_holds_out_by_seed(tmp_path):
     assert other["complete"]
     assert main(["train", "--env", env, "--data", str(tmp_path / "a"), str(tmp_path / "c"), "--out",
                  str(tmp_path / "m2"), "--steps", "5"]) == 2                  # another env's data: refused
+
+
+def test_train_model_needs_a_dataset(tmp_path):
+    from lsd.train import train_model
+    from planners.errors import InvalidInput
+
+    with pytest.raises(InvalidInput, match="data"):
+        train_model("lsd/Geometric2D-v0", [], tmp_path / "m", steps=5)
