@@ -10,6 +10,7 @@ from gymnasium import spaces
 from lsd_envs.envs.base import PlanningEnv, saturate
 from lsd_envs.worlds.lane_change import (
     AX,
+    GOAL_SAMPLES,
     LANE_WIDTH,
     LANES,
     RESOLUTION,
@@ -21,6 +22,7 @@ from lsd_envs.worlds.lane_change import (
     LaneChangeSpec,
     X,
     car_poses,
+    check_goal_samples,
     lane_change_bounds,
     random_lane_change_world,
 )
@@ -136,13 +138,14 @@ class LaneChangeEnv(PlanningEnv):
     ## Arguments
 
     ``gym.make("lsd/LaneChange-v0", render_mode="rgb_array")``; ``resolution`` (in [1e-4, 0.5] m),
-    ``observation_layout`` (``"flat"`` or ``"full"``, above), ``dt``, ``max_jerk_x``, ``max_jerk_y``,
-    ``collision_penalty``, ``goal_bonus`` and the base env's
+    ``observation_layout`` (``"flat"`` or ``"full"``, above), ``goal_samples`` (8: the goal states drawn
+    from the goal region, not chosen from the start, that planners add; the JSON's ``goal_states``),
+    ``dt``, ``max_jerk_x``, ``max_jerk_y``, ``collision_penalty``, ``goal_bonus`` and the base env's
     RL options. ``reset(options={"problem": spec_or_json_dict})`` sets a given problem.
 
     ## Version History
 
-    * v0: initial version.
+    * v0: initial version (its goal states drawn from the goal region, ``goal_samples``, before any results).
 
     Example:
         >>> import gymnasium as gym
@@ -163,7 +166,8 @@ class LaneChangeEnv(PlanningEnv):
                  max_jerk_x: float = 8.0, max_jerk_y: float = 4.0, collision_penalty: float = 1.0,
                  goal_bonus: float = 1.0, reward_type: str = "cost", collision: str = "terminate",
                  rays: int | bool = 0, shaping_gamma: float = 1.0, nontrivial: bool = False,
-                 observation_layout: str = "flat"):
+                 observation_layout: str = "flat", goal_samples: int = GOAL_SAMPLES):
+        self.goal_samples = check_goal_samples(goal_samples)
         if observation_layout not in LAYOUTS:
             raise InvalidInput("observation_layout", f"one of {list(LAYOUTS)}", observation_layout)
         self.observation_layout = observation_layout
@@ -217,7 +221,7 @@ class LaneChangeEnv(PlanningEnv):
 
     # --- worlds --------------------------------------------------------------------------------
     def _draw_world(self, rng):
-        return random_lane_change_world(rng, resolution=self.resolution)
+        return random_lane_change_world(rng, resolution=self.resolution, goal_samples=self.goal_samples)
 
     def _world_from_options(self, problem):
         if isinstance(problem, dict):

@@ -33,8 +33,12 @@ checked at ``t_k`` with ``G Δt/2`` to spare, against the limit times ``min ẋ`
 
 **Goal** (:class:`LaneChangeGoal`): each car past its own exit, within ``y`` tolerance (0.4 m)
 of its target lane's centre, settled (``|ẏ| <= 0.3``, ``|ÿ| <= 0.5``, ``|ẍ| <= 2``), the joint
-state valid. Its ``center`` is the cheapest to reach from the start of 64 seeded draws that the
-motion checks' state test accepts.
+state valid. The world holds K goal states (``goal_samples``, default 8; JSON ``goal_states``), the
+goal states every planner adds (:attr:`LaneChangeGoal.anchor_states`; the first is the ``center``):
+the first K of the region's uniform draws that the motion checks' state test accepts, drawn from the
+world's own stream after the start and the exits, so they depend on the exits and target lanes and
+never on the start's values. A problem file without ``goal_states`` gets K such draws from a fixed
+seed (again nothing of the start is read).
 
 **JSON** (other keys kept on a round trip)::
 
@@ -44,7 +48,7 @@ motion checks' state test accepts.
      "limits": {"a_lat": 4.0, "steer_rate": null}, "start": [12 numbers],
      "exits": [{"car": "red", "x": 305.0, "lane": 1}, {"car": "blue", "x": 322.0, "lane": 0}],
      "goal_tolerance": {"y": 0.4, "vy": 0.3, "ay": 0.5, "ax": 2.0},
-     "weights": [0.02, 0.02], "safety_margin": 0.0, "resolution": 0.1}
+     "weights": [0.02, 0.02], "safety_margin": 0.0, "resolution": 0.1, "goal_states": [[12], …]}
 
 Example:
     >>> import numpy as np
@@ -55,6 +59,8 @@ Example:
     [True, True]
     >>> problem.goal.contains_state(problem.goal.center), problem.goal.contains_state(spec.start)
     (True, False)
+    >>> problem.goal.anchor_states.shape, bool(problem.goal.contains(problem.goal.anchor_states).all())
+    ((8, 12), True)
     >>> LaneChangeSpec.from_dict(spec.to_dict()).to_dict() == spec.to_dict()
     True
 """
@@ -95,7 +101,11 @@ RESOLUTION_RANGE = (1e-4, 0.5)
 GOAL_TOLERANCE = {"y": 0.4, "vy": 0.3, "ay": 0.5, "ax": 2.0}
 CARS = ("red", "blue")
 KEYS = ("system", "dim", "bounds", "road", "car", "limits", "start", "exits", "goal_tolerance", "weights",
-        "safety_margin", "resolution")
+        "safety_margin", "resolution", "goal_states")
+#: goal states a world holds by default, and at most (``goal_samples``; each is an edge every planner tries)
+GOAL_SAMPLES, MAX_GOAL_SAMPLES = 8, 64
+#: batches of goal-region draws and their size when looking for goal states
+GOAL_TRIES, GOAL_DRAWS = 8, 64
 NAMES = ["x_r", "y_r", "x_b", "y_b", "vx_r", "vy_r", "vx_b", "vy_b", "ax_r", "ay_r", "ax_b", "ay_b"]
 #: state index of (x, y), (vx, vy), (ax, ay) of car c: X[c], VX[c], AX[c] (y is the next index)
 X, VX, AX = (0, 2), (4, 6), (8, 10)
@@ -332,17 +342,26 @@ class LaneChangeGoal(GoalRegion):
     Args:
         exits: the exits' x (2,), red then blue; targets: the target lanes' centre y (2,).
         tolerance: ``{"y", "vy", "ay", "ax"}``; validity: the joint state check; space: the bounds.
-        center: the representative goal state (default: a draw).
+        center: the representative goal state (default: the first anchor, else a draw).
+        anchors: the goal states (k, 12) planners add (:attr:`anchor_states`); default: ``center`` alone.
     """
 
     def __init__(self, exits, targets, tolerance: dict, validity: LaneChangeValidity, space: BoxStateSpace,
-                 center=None):
+                 center=None, anchors=None):
         self.exits = np.asarray(exits, dtype=np.float64).reshape(2)
         self.targets = np.asarray(targets, dtype=np.float64).reshape(2)
         self.tolerance = {k: float(tolerance[k]) for k in GOAL_TOLERANCE}
         self.validity = validity
         self.space = space
+        self.anchors = None if anchors is None else np.asarray(anchors, dtype=np.float64).reshape(-1, STATE_DIM)
+        if center is None and self.anchors is not None:
+            center = self.anchors[0]
         self.center = self.sample(1, rng=0)[0] if center is None else np.asarray(center, dtype=np.float64).reshape(12)
+
+    @property
+    def anchor_states(self) -> np.ndarray:
+        """The goal states every planner adds, (k, 12): the world's goal states, or ``center[None]``."""
+        return self.center[None] if self.anchors is None else self.anchors
 
     def _box(self):
         lo, hi = self.space.low.copy(), self.space.high.copy()
@@ -378,7 +397,8 @@ class LaneChangeGoal(GoalRegion):
 
     def to_dict(self) -> dict:
         return {"type": "lane_change", "exits": self.exits.tolist(), "targets": self.targets.tolist(),
-                "tolerance": dict(self.tolerance), "center": self.center.tolist()}
+                "tolerance": dict(self.tolerance), "center": self.center.tolist(),
+                **({} if self.anchors is None else {"anchor_states": self.anchors.tolist()})}
 
     def __repr__(self) -> str:
         return f"LaneChangeGoal(exits={self.exits.tolist()}, targets={self.targets.tolist()})"
@@ -399,6 +419,7 @@ class LaneChangeSpec:
     a_lat: float = A_LAT
     safety_margin: float = 0.0
     resolution: float = RESOLUTION
+    goal_states: np.ndarray | None = None
     extra: dict = field(default_factory=dict)
 
     dim = STATE_DIM
@@ -410,6 +431,47 @@ class LaneChangeSpec:
 
     def targets(self) -> np.ndarray:
         return lane_centers()[np.asarray(self.exit_lane, dtype=int)]
+
+    def goal_region(self, **kwargs) -> LaneChangeGoal:
+        """The world's :class:`LaneChangeGoal` (its exits, targets and tolerances), with ``kwargs`` (``center``,
+        ``anchors``)."""
+        bounds = lane_change_bounds()
+        return LaneChangeGoal(self.exit_x, self.targets(), self.goal_tolerance, LaneChangeValidity(self.safety_margin,
+                              self.a_lat), BoxStateSpace(bounds[0], bounds[1], names=NAMES), **kwargs)
+
+    def motion_state_check(self) -> LaneChangeValidity:
+        """The motion checks' state test (rectangles grown by ``resolution / 2``), within the bounds by construction
+        of the goal box."""
+        return LaneChangeValidity(self.safety_margin + 0.5 * self.resolution, self.a_lat)
+
+    def draw_goal_states(self, k: int, rng: np.random.Generator) -> np.ndarray | None:
+        """The first ``k`` of the goal region's uniform draws from ``rng`` (at most ``GOAL_TRIES`` batches of
+        ``GOAL_DRAWS``) that the motion checks' state test accepts, (k, 12); None when fewer.
+
+        Nothing of the start is read: the draws depend on the exits, the target lanes, the tolerances and ``rng``.
+        """
+        goal = self.goal_region(center=np.zeros(STATE_DIM))
+        lo, hi = goal._box()
+        check = self.motion_state_check()
+        found, have = [], 0
+        for _ in range(GOAL_TRIES):
+            cand = lo + rng.random((GOAL_DRAWS, STATE_DIM)) * (hi - lo)
+            cand = cand[check(cand)]
+            found.append(cand)
+            have += len(cand)
+            if have >= k:
+                return np.concatenate(found)[:k]
+        return None
+
+    def check_goal_states(self, path: str | None = None) -> None:
+        """Refuse ``goal_states`` outside the goal region (:class:`ProblemFileError` naming it)."""
+        if self.goal_states is None:
+            return
+        missed = ~self.goal_region(center=np.zeros(STATE_DIM)).contains(self.goal_states)
+        if missed.any():
+            raise ProblemFileError("goal_states", "states in the goal region (each car past its exit, in its target "
+                                   "lane within the tolerances, settled; in the bounds; the cars apart)",
+                                   self.goal_states[missed][0].tolist(), path)
 
     def conditioning_vector(self) -> np.ndarray:
         """y = [start (12), the exits' x (2), the target lanes' centre y (2)] (16 values)."""
@@ -445,8 +507,9 @@ class LaneChangeSpec:
 
         Raises:
             InvalidProblem: the start out of bounds or invalid.
-            InvalidInput: a resolution outside [1e-4, 0.5], or a goal region with no state the motion
-                checks accept (64 × 8 seeded draws).
+            InvalidInput: a resolution outside [1e-4, 0.5], a goal state (``goal_states``) the motion checks
+                refuse, or (without ``goal_states``) a goal region with fewer than ``GOAL_SAMPLES`` states the
+                motion checks accept in ``GOAL_TRIES × GOAL_DRAWS`` seeded draws.
         """
         if not RESOLUTION_RANGE[0] <= self.resolution <= RESOLUTION_RANGE[1]:
             raise InvalidInput("resolution", f"a number in [{RESOLUTION_RANGE[0]:g}, {RESOLUTION_RANGE[1]:g}] (m)",
@@ -462,19 +525,20 @@ class LaneChangeSpec:
         if not validity(self.start[None])[0]:
             raise InvalidProblem("start", "a valid state (cars apart, on the road, |a_lat| in the limit)",
                                  self.start.tolist())
-        goal = LaneChangeGoal(self.exit_x, self.targets(), self.goal_tolerance, validity, space,
-                              center=self.start)
-        center = None
-        for attempt in range(8):
-            cand = goal.sample(64, rng=np.random.default_rng([0x1A4E, attempt]))
-            cand = cand[motion.is_valid(cand)]
-            if len(cand):
-                center = cand[int(np.argmin(connection.cost_from(self.start, cand)))]
-                break
-        if center is None:
-            raise InvalidInput("exits", "exits whose goal region holds states the motion checks accept",
-                               self.exit_x.tolist())
-        goal = LaneChangeGoal(self.exit_x, self.targets(), self.goal_tolerance, validity, space, center=center)
+        if self.goal_states is not None:
+            self.check_goal_states()
+            anchors = np.asarray(self.goal_states, dtype=np.float64)
+            refused = ~motion.is_valid(anchors)
+            if refused.any():
+                raise InvalidInput("goal_states", "states the motion checks accept (the cars apart and on the road "
+                                   f"with rectangles grown by resolution / 2 = {0.5 * self.resolution:g})",
+                                   anchors[refused][0].tolist())
+        else:
+            anchors = self.draw_goal_states(GOAL_SAMPLES, np.random.default_rng([0x1A4E, 0]))
+            if anchors is None:
+                raise InvalidInput("exits", "exits whose goal region holds states the motion checks accept",
+                                   self.exit_x.tolist())
+        goal = LaneChangeGoal(self.exit_x, self.targets(), self.goal_tolerance, validity, space, anchors=anchors)
         cond = {"start": self.start.copy(), "exits": self.exit_x.copy(), "targets": self.targets()}
         problem = PlanningProblem(space, validity, motion, connection, self.start, goal, conditioning=cond, name=name)
         problem.scene = {"kind": SYSTEM, "world": self}
@@ -492,6 +556,8 @@ class LaneChangeSpec:
             "weights": np.asarray(self.weights, dtype=float).tolist(),
             "safety_margin": float(self.safety_margin), "resolution": float(self.resolution),
         }
+        if self.goal_states is not None:
+            out["goal_states"] = np.asarray(self.goal_states, dtype=float).tolist()
         out.update(self.extra)
         return out
 
@@ -501,7 +567,8 @@ class LaneChangeSpec:
 
         Raises:
             ProblemFileError: a missing field, or a field of the wrong form (naming the field, what was
-                expected and the value); the road, car, ``dim`` and ``bounds`` must be the system's.
+                expected and the value); the road, car, ``dim`` and ``bounds`` must be the system's;
+                ``goal_states`` (optional) must be 1 to ``MAX_GOAL_SAMPLES`` states in the goal region.
         """
         if not isinstance(data, dict):
             raise ProblemFileError("problem", "a JSON object", type(data).__name__, path)
@@ -561,24 +628,45 @@ class LaneChangeSpec:
         for c, car in enumerate(CARS):
             if by_car[car][0] <= start[X[c]]:
                 raise ProblemFileError("exits", f"{car}'s exit beyond its start x {start[X[c]]:g}", by_car[car][0], path)
-        return cls(start=start, exit_x=np.array([by_car[c][0] for c in CARS]),
+        goal_states = None
+        if "goal_states" in data:
+            raw = data["goal_states"]
+            if not isinstance(raw, list) or not 1 <= len(raw) <= MAX_GOAL_SAMPLES:
+                raise ProblemFileError("goal_states", f"a list of 1 to {MAX_GOAL_SAMPLES} states of {STATE_DIM} "
+                                       "numbers", raw if not isinstance(raw, list) else f"{len(raw)} entries", path)
+            goal_states = json_array(raw, (len(raw), STATE_DIM), "goal_states", path)
+        spec = cls(start=start, exit_x=np.array([by_car[c][0] for c in CARS]),
                    exit_lane=np.array([by_car[c][1] for c in CARS]), goal_tolerance=tol, weights=weights,
-                   a_lat=a_lat, safety_margin=float(margin), resolution=resolution,
+                   a_lat=a_lat, safety_margin=float(margin), resolution=resolution, goal_states=goal_states,
                    extra={k: v for k, v in data.items() if k not in KEYS})
+        spec.check_goal_states(path)
+        return spec
 
 
-def random_lane_change_world(rng: RngLike = None, resolution: float = RESOLUTION, max_tries: int = 100) -> LaneChangeSpec:
+def check_goal_samples(goal_samples) -> int:
+    """``goal_samples`` as an int in ``[1, MAX_GOAL_SAMPLES]``, else :class:`InvalidInput`."""
+    if isinstance(goal_samples, bool) or not isinstance(goal_samples, (int, np.integer)) or not (
+            1 <= goal_samples <= MAX_GOAL_SAMPLES):
+        raise InvalidInput("goal_samples", f"an integer in [1, {MAX_GOAL_SAMPLES}]", goal_samples)
+    return int(goal_samples)
+
+
+def random_lane_change_world(rng: RngLike = None, resolution: float = RESOLUTION, max_tries: int = 100,
+                             goal_samples: int = GOAL_SAMPLES) -> LaneChangeSpec:
     """Draw a lane-change problem (the paper's Fig. 16 case: red starts behind and faster).
 
     Red starts in lane 0 or 1 (½ each), blue in the other, both at their lane centre with
     ``ψ = 0``, ``ẏ = ÿ = 0`` and ``ẍ ~ U[−0.5, 0.5]``; ``x_r ~ U[0, 10]``, ``ẋ_r ~ U[26, 32]``;
     blue ahead by ``U[−5, 30]`` m with ``ẋ_b ~ U[22, 28]``; each car's target is the other lane
-    and its exit ``x ~ U[280, 340]``. Invalid starts are redrawn.
+    and its exit ``x ~ U[280, 340]``. Invalid starts are redrawn. Then ``goal_samples`` goal states
+    are drawn from the same stream (:meth:`LaneChangeSpec.draw_goal_states`; a world whose region
+    gives fewer is redrawn).
 
     Raises:
         InvalidInput: no valid world in ``max_tries`` draws.
     """
     gen = as_generator(rng)
+    goal_samples = check_goal_samples(goal_samples)
     centers = lane_centers()
     validity = LaneChangeValidity()
     for _ in range(max_tries):
@@ -592,6 +680,10 @@ def random_lane_change_world(rng: RngLike = None, resolution: float = RESOLUTION
         exits = gen.uniform(280.0, 340.0, 2)
         if start[2] < 0 or not validity(start[None])[0]:
             continue
-        return LaneChangeSpec(start=start, exit_x=exits, exit_lane=np.array([1 - red_lane, red_lane]),
+        spec = LaneChangeSpec(start=start, exit_x=exits, exit_lane=np.array([1 - red_lane, red_lane]),
                               resolution=float(resolution))
+        spec.goal_states = spec.draw_goal_states(goal_samples, gen)
+        if spec.goal_states is None:
+            continue
+        return spec
     raise InvalidInput("random_lane_change_world", "a valid start", f"none in {max_tries} draws")

@@ -16,7 +16,7 @@ from lsd_envs.worlds.lane_change import (
     random_lane_change_world,
 )
 from lsd_envs.worlds.problem_io import world_from_dict
-from planners.errors import ProblemFileError
+from planners.errors import InvalidInput, ProblemFileError
 from planners.fmt import FMTStar
 from planners.samplers.base import Sampler
 
@@ -152,6 +152,34 @@ def test_goal_region():
     assert problem.motion.is_valid(goal.center[None])[0] and goal.contains_state(goal.center)
 
 
+def test_goal_states_are_drawn_from_the_goal_region_and_do_not_depend_on_the_start():
+    spec = random_lane_change_world(np.random.default_rng(6))
+    problem = spec.to_problem()
+    anchors = problem.goal.anchor_states
+    assert anchors.shape == (8, 12) and np.array_equal(anchors, spec.goal_states)
+    assert np.array_equal(problem.goal.center, anchors[0])
+    assert problem.goal.contains(anchors).all() and problem.motion.is_valid(anchors).all()
+    moved = LaneChangeSpec.from_dict({**spec.to_dict(), "start": (spec.start + np.r_[1.0, 0, 1.0, 0, 0.5, 0, -0.5,
+                                                                                        0, 0, 0, 0, 0]).tolist()})
+    assert np.array_equal(moved.to_problem().goal.anchor_states, anchors)       # another start, the same goals
+    data = spec.to_dict()
+    del data["goal_states"]                       # a file without them: K draws from a fixed seed, start unread
+    one = LaneChangeSpec.from_dict(data).to_problem().goal.anchor_states
+    data["start"] = moved.start.tolist()
+    assert one.shape == (8, 12) and np.array_equal(LaneChangeSpec.from_dict(data).to_problem().goal.anchor_states, one)
+    assert random_lane_change_world(np.random.default_rng(6), goal_samples=3).goal_states.shape == (3, 12)
+    with pytest.raises(InvalidInput, match="goal_samples"):
+        random_lane_change_world(np.random.default_rng(6), goal_samples=0)
+    bad = spec.to_dict()
+    bad["goal_states"] = [spec.start.tolist()]
+    with pytest.raises(ProblemFileError) as err:
+        LaneChangeSpec.from_dict(bad)
+    assert err.value.field == "goal_states"
+    bad["goal_states"] = []
+    with pytest.raises(ProblemFileError, match="goal_states"):
+        LaneChangeSpec.from_dict(bad)
+
+
 def test_json_round_trip_and_registered_world():
     spec = random_lane_change_world(np.random.default_rng(7))
     data = json.loads(json.dumps(spec.to_dict()))
@@ -230,14 +258,17 @@ def recheck_plan(problem, path):
 
 def test_fmt_with_uniform_samples_plans_a_lane_change_that_passes_a_ten_times_finer_check():
     problem = random_lane_change_world(np.random.default_rng(0)).to_problem()
-    assert not problem.check_motions(problem.start[None], problem.goal.center[None])[0]   # not the direct edge
+    starts = np.repeat(problem.start[None], len(problem.goal.anchor_states), axis=0)
+    assert not problem.check_motions(starts, problem.goal.anchor_states).any()       # no direct edge
     result = FMTStar(problem, seed=0).solve(n_samples=1000)
     assert result.success and len(result.path) >= 3
     assert np.isclose(recheck_plan(problem, result.path), result.cost, rtol=1e-9)
 
 
 def test_fmt_with_a_heuristic_sampler_plans_where_uniform_samples_do_not():
-    problem = random_lane_change_world(np.random.default_rng(2)).to_problem()
+    problem = random_lane_change_world(np.random.default_rng(1)).to_problem()
+    starts = np.repeat(problem.start[None], len(problem.goal.anchor_states), axis=0)
+    assert not problem.check_motions(starts, problem.goal.anchor_states).any()       # no direct edge
     assert not FMTStar(problem, seed=0).solve(n_samples=500).success
     result = FMTStar(problem, DirectEdgeSampler(problem), seed=0).solve(n_samples=500)
     assert result.success
