@@ -24,6 +24,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "non-trivial -v1 problem families, with MODEL_v1 models where they ship)")
     parser.add_argument("--claims-only", action="store_true",
                         help="run nothing: re-measure the claims of the results.csv in --out and write claims.md")
+    parser.add_argument("--rl-only", action="store_true",
+                        help="roll out the RL arm alone (the shipped policy and controller:straight) on the problems "
+                             "of the results.csv in --out, put its rows in that file (the planner rows kept as they "
+                             "are) and write claims.md")
     parser.add_argument("--references", default=None, metavar="DIR",
                         help="a folder of `lsd reference` files (NAME.json for each env lsd/NAME): normalize every "
                              "run by its env's independent reference costs instead of the best any run found")
@@ -60,11 +64,12 @@ def run(args) -> int:
         return 0
     experiment = for_version(EXPERIMENTS[args.name], args.env_version)
     report = run_experiment(experiment, args.out, quick=args.quick, workers=args.workers, progress=not args.quiet,
-                            overwrite=args.overwrite, claims_only=args.claims_only, references=args.references)
+                            overwrite=args.overwrite, claims_only=args.claims_only, references=args.references,
+                            rl_only=args.rl_only)
     for claim, figure, verdict in report["claims"]:
         print(f"- {claim}\n    {figure}\n    -> {VERDICTS[verdict]}")
-    if args.claims_only:
-        print(f"wrote {args.out}/claims.md")
+    if args.claims_only or args.rl_only:
+        print(f"wrote {args.out}/{'results.csv, ' if args.rl_only else ''}claims.md")
     else:
         print(f"wrote {args.out}/results.csv, {args.out}/claims.md and {len(report['figures'])} figures")
     return 0

@@ -24,6 +24,12 @@ its models onto ``NAME_v1`` where such a model ships (the v0 model otherwise); :
 refuses, before any work, an id not registered and a model that cannot sample for its run's env
 (:func:`wrappers.samplers.check_model_dir`: another env family, or conditioning of another size).
 
+**The RL arm.** Every env of the runs that has a shipped RL policy (:mod:`lsd.experiments.rl_arm`) adds
+an RL run (``rl``) to ``results.csv``: one rollout row per held-out problem for ``rl:<algo>`` and for
+``controller:straight``, and ``claims.md`` a three-way table (learned vs uniform vs RL on the same
+problems). ``rl_only=True`` makes those rows alone for the ``results.csv`` already in ``OUT`` (the
+planner rows are kept byte for byte) and writes ``claims.md`` again.
+
 Example:
     >>> from lsd.experiments import EXPERIMENTS
     >>> geometric = EXPERIMENTS["geometric"]
@@ -52,9 +58,11 @@ from pathlib import Path
 import numpy as np
 
 from lsd.evaluate import EvalConfig, run_evaluation
+from lsd.experiments.rl_arm import check_rl_arm, rl_arm_rows, rl_policy_name, rl_run_names, three_way_table
 from lsd.measures import RESAMPLES, SEED, Estimate, Evaluation, Quality
 from lsd.outputs import check_output_dir
 from lsd.plots import plot_convergence
+from lsd.reference import load_reference, reference_digest
 from lsd.results import COLUMNS, add_normalized_cost, read_results
 from lsd.shipped import MODELS, shipped_model_dir
 from lsd_envs.nontrivial import direct_connection_free
@@ -225,6 +233,8 @@ def _check_runs(experiment: Experiment) -> None:
         raise InvalidInput("env_version", f"an env version whose ids are all registered ({experiment.name} on "
                            f"{experiment.env_version} needs {', '.join(dict.fromkeys(r.env_id for r in experiment.runs))})",
                            f"{experiment.env_version}: not registered yet: {', '.join(missing)}")
+    for env_id in rl_run_names(run.env_id for run in experiment.runs).values():
+        check_rl_arm(env_id)
     checked = set()
     for run in experiment.runs:
         if run.model is None or (run.model, run.env_id) in checked:
@@ -298,6 +308,39 @@ def reference_kind(rows: Sequence[dict]) -> str:
     return "column" if rows and all(str(r.get("reference", "")).startswith("file:") for r in rows) else "best"
 
 
+def renormalize_by_references(experiment: Experiment, out: Path, rows_by_run: dict[str, list[dict]],
+                              references) -> None:
+    """Normalize the rows of every run of ``experiment`` by its env's reference file in ``references``
+    (:func:`reference_file`; in place, ``reference`` = ``file:<sha256 prefix>``), and write ``out/results.csv``
+    again with those rows' ``normalized_cost`` and ``reference`` replaced (every other field and line as it was).
+
+    Raises:
+        InvalidInput: on ``references``: a file missing, or made for other problems than the rows'.
+    """
+    changed = {}
+    for run in experiment.runs:
+        path = reference_file(references, run.env_id)
+        rows = rows_by_run[run.name]
+        costs = load_reference(path, run.env_id, sorted({int(r["seed"]) for r in rows}), field="references")
+        add_normalized_cost(rows, reference=costs, reference_label="file:" + reference_digest(path)[:16])
+        changed.update({(run.name, str(r["problem"]), r["sampler"], str(r["n_samples"])): r for r in rows})
+    lines = (out / "results.csv").read_bytes().decode().splitlines(keepends=True)
+    header = next(csv.reader(io.StringIO(lines[0])))
+    at = {k: header.index(k) for k in ("run", "problem", "sampler", "n_samples", "normalized_cost", "reference")}
+    kept = [lines[0]]
+    for line in lines[1:]:
+        fields = next(csv.reader(io.StringIO(line)))
+        row = changed.get(tuple(fields[at[k]] for k in ("run", "problem", "sampler", "n_samples")))
+        if row is None:
+            kept.append(line)
+            continue
+        fields[at["normalized_cost"]], fields[at["reference"]] = str(row["normalized_cost"]), row["reference"]
+        buf = io.StringIO(newline="")
+        csv.writer(buf, lineterminator="\r\n" if line.endswith("\r\n") else "\n").writerow(fields)
+        kept.append(buf.getvalue())
+    atomic_write_bytes(out / "results.csv", "".join(kept).encode())
+
+
 def to_quality_text(ev: Evaluation, base: str, other: str, quality: Quality, on_time: bool = False) -> tuple[str, Estimate]:
     """Samples-to-quality (or time-to-quality) of ``other`` against the baseline ``base``, in words, and its
     estimate."""
@@ -348,28 +391,87 @@ def read_rows(path: Path, experiment: Experiment) -> dict[str, list[dict]]:
         DatasetError: an unreadable file, or one without some run's rows.
     """
     rows_by_run: dict[str, list[dict]] = {run.name: [] for run in experiment.runs}
+    rl_runs = {name: [] for name in experiment_rl_runs(experiment)}
     for row in read_results(path):
-        if row.get("run") in rows_by_run:
-            rows_by_run[row["run"]].append(row)
+        for runs in (rows_by_run, rl_runs):
+            if row.get("run") in runs:
+                runs[row["run"]].append(row)
     empty = [name for name, rows in rows_by_run.items() if not rows]
     if empty:
         raise DatasetError(f"{path}: expected the rows of every run of {experiment.name} "
                            f"({', '.join(rows_by_run)}), got none for {', '.join(empty)}")
-    return rows_by_run
+    return {**rows_by_run, **{name: rows for name, rows in rl_runs.items() if rows}}
+
+
+def experiment_rl_runs(experiment: Experiment) -> dict[str, str]:
+    """The experiment's RL runs: name -> env id (:func:`lsd.experiments.rl_arm.rl_run_names`)."""
+    return rl_run_names(run.env_id for run in experiment.runs)
+
+
+def _add_rl_rows(experiment: Experiment, out: Path, rows_by_run: dict[str, list[dict]], references) -> None:
+    """Roll out every RL run's actors on the problems the planner runs of its env have (in place)."""
+    for name, env_id in experiment_rl_runs(experiment).items():
+        planner_rows = [r for run in experiment.runs if run.env_id == env_id for r in rows_by_run.get(run.name, ())]
+        problems = len({r["problem"] for r in planner_rows})
+        reference = None if references is None else reference_file(references, env_id)
+        rows_by_run[name] = rl_arm_rows(env_id, problems, planner_rows, first_seed=EVALUATION_SEED,
+                                        reference_file=reference)
+
+
+def _merge_rl_rows(path: Path, experiment: Experiment, rows_by_run: dict[str, list[dict]]) -> None:
+    """Rewrite ``path`` with its lines of every other run as they are and the RL runs' rows (in its header's
+    columns) after them, replacing RL rows it held."""
+    lines = path.read_bytes().decode().splitlines(keepends=True)
+    header = next(csv.reader(io.StringIO(lines[0])))
+    rl_names = set(experiment_rl_runs(experiment))
+    kept = [line for line in lines[1:] if next(csv.reader(io.StringIO(line)), [""])[-1] not in rl_names]
+    buf = io.StringIO(newline="")
+    writer = csv.DictWriter(buf, fieldnames=header, lineterminator="\r\n" if lines[0].endswith("\r\n") else "\n")
+    for name in experiment_rl_runs(experiment):
+        for row in rows_by_run.get(name, ()):
+            writer.writerow({**{k: row.get(k, "") for k in header if k != "run"}, "run": name})
+    atomic_write_bytes(path, ("".join([lines[0], *kept]) + buf.getvalue()).encode())
+
+
+def _rl_command(experiment: Experiment, out: Path, references) -> str:
+    args = ["lsd", "experiment", experiment.name, "--rl-only", "--out", str(out)]
+    if experiment.env_version != ENV_VERSIONS[0]:
+        args += ["--env-version", experiment.env_version]
+    if references is not None:
+        args += ["--references", str(references)]
+    return shlex.join(args)
+
+
+def _rl_lines(experiment: Experiment, out: Path, references) -> list[str]:
+    """The commands lines of ``claims.md`` for the RL runs (with the policy's weights sha256)."""
+    from lsd.rl.shipped import shipped_policy_dir
+
+    lines = []
+    for name, env_id in experiment_rl_runs(experiment).items():
+        policy = rl_policy_name(env_id)
+        config = json.loads((shipped_policy_dir(policy) / "config.json").read_text())
+        lines.append(f"- `{name}`: `{_rl_command(experiment, out, references)}` — rollouts on {env_id}'s problems of "
+                     f"the shipped policy `{policy}` (trained on {config['env_id']}, {config['algo']}, sha256 "
+                     f"{config['tensors']['sha256'][:16]}…) and of controller:straight")
+    return lines
 
 
 def run_experiment(experiment: Experiment, out, *, quick: bool = False, workers: int = 1,
                    progress: bool = True, overwrite: bool = False, claims_only: bool = False,
-                   references=None) -> dict:
+                   references=None, rl_only: bool = False) -> dict:
     """Run (or resume) ``experiment`` into ``out``; see the module docstring.
 
     ``references``: a folder of ``lsd reference`` files, ``NAME.json`` for each env ``lsd/NAME`` of the runs
     (:func:`reference_file`); every run is then normalized by its env's independent reference costs (not by
     the best cost the runs found, and ``cost_groups`` are not needed), and the claims measure against them.
+    With ``claims_only`` the rows of ``out/results.csv`` are normalized by them again, and the file's
+    ``normalized_cost`` and ``reference`` columns rewritten (:func:`renormalize_by_references`).
 
     A run whose folder holds another evaluation (other settings, or a model retrained since) is refused unless
     ``overwrite``, which discards that run's finished problems and starts it again. ``claims_only`` runs
     nothing: it reads ``out/results.csv`` and writes ``out/claims.md`` again (figures stay as they are).
+    ``rl_only`` runs the RL arm alone: its rows replace those ``out/results.csv`` held (the other lines stay
+    byte for byte), then ``claims.md`` is written again as with ``claims_only``.
 
     Returns:
         ``{"rows": rows by run, "claims": [(claim, figure, verdict)], "figures": [paths]}``.
@@ -381,13 +483,21 @@ def run_experiment(experiment: Experiment, out, *, quick: bool = False, workers:
     if not isinstance(experiment, Experiment):
         raise InvalidInput("experiment", "an Experiment (see lsd.experiments.EXPERIMENTS)", experiment)
     out = check_output_dir(out, "out")
-    if not claims_only:
+    if rl_only:
+        for env_id in experiment_rl_runs(experiment).values():
+            check_rl_arm(env_id)
+    elif not claims_only:
         _check_runs(experiment)
     if references is not None:
         for run in experiment.runs:
             reference_file(references, run.env_id)  # refused before any work
-    if claims_only:  # the commands that made the rows: their budgets and problem counts, as results.csv has them
+    if claims_only or rl_only:  # the commands that made the rows: their budgets and problem counts, as results.csv has them
         rows_by_run = read_rows(out / "results.csv", experiment)
+        if claims_only and references is not None:
+            renormalize_by_references(experiment, out, rows_by_run, references)
+        if rl_only:
+            _add_rl_rows(experiment, out, rows_by_run, references)
+            _merge_rl_rows(out / "results.csv", experiment, rows_by_run)
         runs = [replace(run, **({"quick_budgets": budgets, "quick_problems": problems} if quick else
                                 {"budgets": budgets, "problems": problems}))
                 for run in experiment.runs
@@ -395,7 +505,7 @@ def run_experiment(experiment: Experiment, out, *, quick: bool = False, workers:
                                            len({r["problem"] for r in rows_by_run[run.name]}))]]
         commands = [(run, run.command(run.config(out, quick, workers, references))) for run in runs]
         return _write_claims(experiment, out, commands, quick, rows_by_run, [], claims_only=True,
-                             references=references)
+                             references=references, rl_only=rl_only)
     commands = [(run, run.command(run.config(out, quick, workers, references))) for run in experiment.runs]
     out.mkdir(parents=True, exist_ok=True)
     rows_by_run: dict[str, list[dict]] = {}
@@ -404,9 +514,10 @@ def run_experiment(experiment: Experiment, out, *, quick: bool = False, workers:
                                                overwrite=overwrite)
     for group in experiment.cost_groups if references is None else ():
         add_normalized_cost([row for name in group for row in rows_by_run[name]])
+    _add_rl_rows(experiment, out, rows_by_run, references)
     _write_rows(out / "results.csv", rows_by_run)
     figures = []
-    for name, rows in rows_by_run.items() if experiment.convergence else ():
+    for name, rows in list(rows_by_run.items())[:len(experiment.runs)] if experiment.convergence else ():
         path = out / f"convergence-{name}.png"
         plot_convergence(rows, path, title=f"{experiment.name}: {name}")
         figures.append(path)
@@ -416,20 +527,24 @@ def run_experiment(experiment: Experiment, out, *, quick: bool = False, workers:
 
 
 def _write_claims(experiment: Experiment, out: Path, commands, quick: bool, rows_by_run, figures,
-                  claims_only: bool = False, references=None) -> dict:
+                  claims_only: bool = False, references=None, rl_only: bool = False) -> dict:
     claims = [(claim, *claim.measure(rows_by_run)) for claim in experiment.claims]
-    text = claims_markdown(experiment, claims, commands, quick, rows_by_run)
+    rl_lines = _rl_lines(experiment, out, references) if set(experiment_rl_runs(experiment)) & set(rows_by_run) else []
+    text = claims_markdown(experiment, claims, commands, quick, rows_by_run, rl_lines=rl_lines)
     if claims_only:
         version = "" if experiment.env_version == "v0" else f" --env-version {experiment.env_version}"
         version += "" if references is None else f" --references {references}"
+        if rl_only:
+            text += "- The RL rows were added to this folder's results.csv by the `rl` command above (the planner rows as run).\n"
         text += (f"- The claims were measured again from this folder's results.csv (`lsd experiment {experiment.name} "
                  f"--claims-only{version}`); the figures are those of the run.\n")
     (out / "claims.md").write_text(text)
     return {"rows": rows_by_run, "claims": [(c.text, fig, ok) for c, fig, ok in claims], "figures": figures}
 
 
-def claims_markdown(experiment: Experiment, claims, commands, quick: bool, rows_by_run=None) -> str:
-    """The claims table with the commands that produced the rows and the models' hashes."""
+def claims_markdown(experiment: Experiment, claims, commands, quick: bool, rows_by_run=None, rl_lines=()) -> str:
+    """The claims table with the commands that produced the rows and the models' hashes (``rl_lines``: the RL
+    runs' command lines, their three-way tables drawn from ``rows_by_run``)."""
     problems = sorted({(r.env_id, r.quick_problems if quick else r.problems) for r, _ in commands})
     lines = [f"# {experiment.name} (paper {experiment.figure})", "", experiment.summary, "",
              "Held-out problems: " + "; ".join(f"{env} seeds {EVALUATION_SEED}–{EVALUATION_SEED + n - 1}"
@@ -452,9 +567,14 @@ def claims_markdown(experiment: Experiment, claims, commands, quick: bool, rows_
         lines.append(f"| {claim.text} | {figure} | {_verdict(verdict)} |")
     if experiment.tables is not None:
         lines += ["", *trivial, experiment.tables(rows_by_run).rstrip("\n")]
+    rl_table = three_way_table({run.name: run.env_id for run in experiment.runs}, experiment_rl_runs(experiment),
+                               rows_by_run or {}) if rl_lines else ""
+    if rl_table:
+        lines += ["", rl_table]
     lines += ["", "Commands (one per run; `lsd experiment` runs them all):", ""]
     for run, command in commands:
         lines.append(f"- `{run.name}`: `{command}` — model {_model_hash(run.model)}")
+    lines += list(rl_lines)
     lines += [f"- {note}" for note in experiment.notes]
     return "\n".join(lines) + "\n"
 

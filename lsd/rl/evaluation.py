@@ -3,7 +3,9 @@
 ``--rl`` takes a policy folder (``policy.safetensors`` + ``config.json``) or a
 reference controller (``controller:straight``, ``controller:random``); each adds
 one row per problem with ``sampler`` = ``rl:<algo>`` (or the controller's name)
-and ``n_samples`` = 0 (:func:`lsd.rl.rollout.rollout_row`). The
+and ``n_samples`` = 0 (:func:`lsd.rl.rollout.rollout_row`). A policy acts on its own env id
+and on other versions of the same problem whose observation entries have the sizes it was
+trained on (:func:`check_policy_for_env`: a ``-v0`` policy on the ``-v1`` id). The
 ``rl-rollouts:λ`` sampler rolls out the first policy folder of ``--rl``.
 
 Example:
@@ -18,13 +20,16 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
 from lsd.rl.controllers import CONTROLLERS, make_controller
 from lsd.rl.policy import Policy, load_policy
 from lsd.rl.rollout import rollout_row
+from lsd_envs.registration import same_family
 from planners.errors import InvalidInput, ModelFileError
 from wrappers.samplers import files_stamp
 
-__all__ = ["actor", "check_rl", "rl_digests", "rl_rows", "rollout_policy"]
+__all__ = ["actor", "check_policy_for_env", "check_rl", "rl_digests", "rl_rows", "rollout_policy"]
 
 _POLICIES: dict[tuple, Policy] = {}
 
@@ -53,12 +58,37 @@ def check_rl(specs, env_id: str) -> list[str]:
         if spec.startswith("controller:") and spec not in CONTROLLERS:
             raise InvalidInput("rl", f"a policy folder or one of {sorted(CONTROLLERS)}", spec)
         a = actor(spec)
-        if isinstance(a, Policy) and a.env_id != env_id:
-            raise ModelFileError(f"{spec}: a policy for {a.env_id}, not for {env_id}")
+        if isinstance(a, Policy):
+            check_policy_for_env(a, env_id, source=spec)
         labels.append(a.label)
     if len(set(labels)) != len(labels):
         raise InvalidInput("rl", "entries with distinct labels (rl:<algo> per policy)", labels)
     return labels
+
+
+def check_policy_for_env(policy: Policy, env_id: str, source: str = "policy") -> None:
+    """Refuse a policy that cannot act on ``env_id``: trained for another problem (another version of the same
+    problem is allowed, :func:`lsd_envs.registration.same_family`), or whose observation entries there differ in
+    shape from those it was trained on (checked on the problem of seed 0).
+
+    Raises:
+        ModelFileError: naming the policy's env, ``env_id`` and the entries that differ.
+    """
+    if policy.env_id == env_id:
+        return
+    if not same_family(policy.env_id, env_id):
+        raise ModelFileError(f"{source}: a policy for {policy.env_id}, not for {env_id}")
+    try:
+        env = policy.make_env(env_id)
+        obs, _ = env.reset(seed=0)
+    except InvalidInput as err:
+        raise ModelFileError(f"{source}: a policy for {policy.env_id}; {env_id} lacks what it reads ({err})") from None
+    sizes = {k: int(np.size(obs[k])) for k in policy.obs_keys}
+    differ = {k: (policy.obs_sizes[k], sizes[k]) for k in policy.obs_keys if sizes[k] != policy.obs_sizes[k]}
+    env.close()
+    if differ:
+        raise ModelFileError(f"{source}: a policy for {policy.env_id} reads observation entries of other sizes on "
+                             f"{env_id} (entry: trained size, size there): {differ}")
 
 
 def rl_digests(specs) -> list[str | None]:

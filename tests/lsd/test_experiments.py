@@ -8,6 +8,7 @@ import pytest
 
 from lsd.cli import main
 from lsd.experiments import EXPERIMENTS
+from lsd.experiments.base import experiment_rl_runs
 
 
 @pytest.mark.slow
@@ -19,7 +20,10 @@ def test_quick_form_writes_results_figures_and_claims(tmp_path, name):
     with open(out / "results.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
     expected = sum(run.quick_problems * len(run.samplers) * len(run.quick_budgets) for run in experiment.runs)
-    assert len(rows) == expected and {r["run"] for r in rows} == {run.name for run in experiment.runs}
+    expected += sum(2 * max(run.quick_problems for run in experiment.runs if run.env_id == env)  # rl:<algo>, straight
+                    for env in experiment_rl_runs(experiment).values())
+    assert len(rows) == expected
+    assert {r["run"] for r in rows} == {run.name for run in experiment.runs} | set(experiment_rl_runs(experiment))
     claims = (out / "claims.md").read_text()
     table = claims.split("| claim (paper) |")[1].split("\n\n")[0]
     assert table.count("\n| ") == len(experiment.claims)  # one row per claim below the header
