@@ -11,10 +11,15 @@ scripted driver with its own parameters, drawn per episode from ``SeedSequence([
   target lane when the incentive ``ã_self − a_self + p(ã_other − a_other) + a_bias(x) > 0.2 m/s²``
   with the exit bias ``a_bias = 3·clip(1 − (x_exit − x)/D_mand, 0, 1)`` growing toward the exit, and
   when safe (the new follower's and the car's own IDM accelerations >= −4 m/s², the bumper gap at
-  least ``s₀``, the other car not already changing within the desired gap).
+  least ``s₀``; a car changing lanes counts as in both lanes).
 * **Passing order**: once a car is within ``D_mand`` of its exit while the cars are still in their
   start lanes within 30 m of each other, the car ahead in ``Δx + 2Δv`` (a logistic draw, scale 5 m)
-  raises its desired speed by U[2, 5] m/s and the other lowers it by U[1, 4]: both orders occur.
+  raises its desired speed by U[2, 5] m/s and the other lowers it by U[1, 4] (kept in [20, 34.5]):
+  both orders occur. The yielding car follows the other while it is still in the other lane,
+  braking at most its comfortable ``b``.
+* **Taking the exit**: a car past its exit and settled in its target lane slows toward an exit
+  speed U[18, 24] m/s, braking at most U[0.8, 1.5] m/s², so it stays on the road while the other
+  car reaches its own exit.
 * **Lateral**: a minimum-jerk quintic from the current ``(y, ẏ, ÿ)`` to the target lane's centre
   at rest over ``T_lc ~ clip(N(5.5, 1.5), 3.5, 8)`` s (human lane changes take about 6 s);
   otherwise lane keeping, a critically damped jerk law to the lane centre plus an OU offset
@@ -23,7 +28,11 @@ scripted driver with its own parameters, drawn per episode from ``SeedSequence([
 Every step (20 Hz) is a constant-jerk motion integrated exactly, so a demonstration is a
 trajectory of the joint triple integrator; it is accepted when every step passes the planners'
 motion check (:meth:`~lsd_envs.worlds.lane_change.LaneChangeMotionValidator.check_fixed_time`) and
-the joint state reaches the goal region within 20 s. Rejections are counted, never tuned away.
+the joint state reaches the goal region within 20 s. A rejected episode has one reason
+(:data:`REASONS`): ``collision`` (a state fails the exact state check), ``left the bounds`` (with
+the first coordinate out of its bounds: ``x`` past the road's end, a speed or an acceleration),
+``timeout`` (20 s without the goal) or ``motion check`` (a step fails it). Rejections are counted,
+never tuned away; the acceptance rule is the planners' checks.
 
 Example:
     >>> from lsd.drivers import drive, lane_change_world
@@ -50,9 +59,15 @@ DT, RECORD_DT, HORIZON = 0.05, 0.1, 20.0
 PARAMETER_RANGES = {
     "v0": (30.0, 36.0), "T": (1.0, 1.8), "a": (1.0, 2.0), "b": (1.5, 3.0), "tau_a": (0.4, 0.8),
     "politeness": (0.0, 0.5), "D_mand": (250.0, 350.0), "reaction": (0.3, 0.8), "T_lc": (5.5, 1.5, 3.5, 8.0),
-    "boost": (2.0, 5.0), "yield": (1.0, 4.0),
+    "boost": (2.0, 5.0), "yield": (1.0, 4.0), "v_exit": (18.0, 24.0), "b_exit": (0.8, 1.5),
 }
 S0, DELTA, B_SAFE, A_TH, A_MAND, MAX_JERK = 2.0, 4.0, 4.0, 0.2, 3.0, 8.0
+#: the commanded acceleration's range (m/s²; inside the state bounds [−6, 4] with room for the noise)
+A_CMD = (-5.0, 3.0)
+#: the desired speeds' range after the passing-order rule (m/s; the state bounds are [15, 36])
+V0_RANGE = (20.0, 34.5)
+#: rejection reasons, in the order they are tested each step
+REASONS = ("collision", "left the bounds", "timeout", "motion check")
 DECISION_DT = 0.5
 ACC_NOISE, ACC_TAU, LAT_NOISE, LAT_TAU = 0.2, 2.0, 0.15, 4.0
 LANE_GAIN = 1.2          #: the lane-keeping law's frequency ω (jerk = ω³Δy − 3ω²ẏ − 3ωÿ)
@@ -138,10 +153,11 @@ def drive(spec: LaneChangeSpec, seed: int) -> DriverEpisode:
     next_decision = np.array(prm["reaction"], dtype=float)
     acc_noise, lat_off = np.zeros(2), np.zeros(2)
     ordered, yielding = False, -1
+    goal_lo, goal_hi = problem.goal._box()
     n_steps = int(round(HORIZON / DT))
     every = int(round(RECORD_DT / DT))
     traj, jerks = [s.copy()], []
-    reason, done = "no goal within 20 s", False
+    reason, done = "timeout", False
     for k in range(n_steps):
         t = k * DT
         x, y = s[[0, 2]], s[[1, 3]]
@@ -151,8 +167,8 @@ def drive(spec: LaneChangeSpec, seed: int) -> DriverEpisode:
             dx, dv = x[0] - x[1], vx[0] - vx[1]
             red_first = order_u < 1.0 / (1.0 + math.exp(-(dx + 2.0 * dv) / 5.0))
             lead, follow = (0, 1) if red_first else (1, 0)
-            v0[lead] += prm["boost"][lead]
-            v0[follow] -= prm["yield"][follow]
+            v0[lead] = min(v0[lead] + prm["boost"][lead], V0_RANGE[1])
+            v0[follow] = max(v0[follow] - prm["yield"][follow], V0_RANGE[0])
             ordered = True
             yielding = follow
         acc = np.zeros(2)
@@ -163,14 +179,21 @@ def drive(spec: LaneChangeSpec, seed: int) -> DriverEpisode:
             ahead = x[o] > x[c]
             follows = ahead and (lanes_c & lanes_o or (c == yielding and lane[c] != target_lane[c]))
             gap = x[o] - x[c] - CAR_LENGTH if follows else None
-            headway = YIELD_HEADWAY if c == yielding and not lanes_c & lanes_o else prm["T"][c]
-            acc[c] = _idm(vx[c], v0[c], headway, prm["a"][c], prm["b"][c], gap, vx[c] - vx[o])
+            virtual = c == yielding and not lanes_c & lanes_o
+            headway = YIELD_HEADWAY if virtual else prm["T"][c]
+            exiting = x[c] >= spec.exit_x[c] and change[c] is None and lane[c] == target_lane[c]
+            acc[c] = _idm(vx[c], prm["v_exit"][c] if exiting else v0[c], headway, prm["a"][c], prm["b"][c], gap,
+                          vx[c] - vx[o])
+            if virtual:
+                acc[c] = max(acc[c], -prm["b"][c])       # following a car in the other lane: comfortable braking
+            if exiting:
+                acc[c] = max(acc[c], -prm["b_exit"][c])
             if change[c] is None and lane[c] != target_lane[c] and t >= next_decision[c]:
                 next_decision[c] = t + DECISION_DT
                 if _wants_change(c, s, lane, target_lane, change, prm, v0, spec.exit_x[c], acc[c]):
                     tlc = prm["T_lc"][c]
                     change[c] = (t, tlc, y[c], vy[c], ay[c], targets[c])
-        jx = np.clip((acc + acc_noise - ax) / np.array(prm["tau_a"]), -MAX_JERK, MAX_JERK)
+        jx = np.clip((np.clip(acc + acc_noise, *A_CMD) - ax) / np.array(prm["tau_a"]), -MAX_JERK, MAX_JERK)
         jy = np.zeros(2)
         for c in range(2):
             if change[c] is not None:
@@ -191,18 +214,22 @@ def drive(spec: LaneChangeSpec, seed: int) -> DriverEpisode:
         traj.append(s.copy())
         acc_noise += -acc_noise * DT / ACC_TAU + ACC_NOISE * math.sqrt(2 * DT / ACC_TAU) * rng.normal(size=2)
         lat_off += -lat_off * DT / LAT_TAU + LAT_NOISE * math.sqrt(2 * DT / LAT_TAU) * rng.normal(size=2)
-        if problem.goal.contains_state(s):
+        out = np.flatnonzero((s < problem.space.low) | (s > problem.space.high))
+        if out.size:
+            reason = f"left the bounds ({problem.space.names[out[0]]})"
+            break
+        if np.all((s >= goal_lo) & (s <= goal_hi)):           # the goal box; the state check follows, batched
             reason, done = "goal", True
             break
-        if max(s[0], s[2]) > spec.exit_x.max() + 60.0 or not problem.space.contains_state(s):
-            reason = "left the state bounds or passed the exits without the goal"
-            break
     traj_arr, jerk_arr = np.array(traj), np.array(jerks)
+    invalid = np.flatnonzero(~problem.validity(traj_arr))
+    if invalid.size:                  # the first invalid state ends the episode, before any later event
+        done, reason = False, "collision"
     accepted = done
     if done:
         ok = problem.motion.check_fixed_time(traj_arr[:-1], traj_arr[1:], DT)
         if not ok.all():
-            accepted, reason = False, f"step {int(np.argmin(ok))} fails the motion check"
+            accepted, reason = False, f"motion check (step {int(np.argmin(ok))})"
     keep = np.r_[np.arange(0, len(traj_arr), every), [len(traj_arr) - 1]]
     keep = np.unique(keep)
     w = np.tile(np.asarray(spec.weights, dtype=float), 2)
@@ -218,10 +245,7 @@ def _wants_change(c, s, lane, target_lane, change, prm, v0, exit_x, a_self) -> b
     """MOBIL with the exit bias (module docstring), for car ``c`` moving into its target lane."""
     o = 1 - c
     x, vx = s[[0, 2]], s[[4, 6]]
-    other_in_target = lane[o] == target_lane[c] or (change[o] is not None and
-                                                     int(change[o][5] > LANE_WIDTH) == target_lane[c])
-    if change[o] is not None and abs(x[o] - x[c]) < S0 + vx[c] * prm["T"][c]:
-        return False                                  # the other car is already changing nearby
+    other_in_target = lane[o] == target_lane[c] or change[o] is not None    # a changing car is in both lanes
     gap = abs(x[o] - x[c]) - CAR_LENGTH
     a_new_self, a_new_other, a_other = _idm(vx[c], v0[c], prm["T"][c], prm["a"][c], prm["b"][c], None, 0.0), 0.0, 0.0
     if other_in_target:

@@ -43,3 +43,12 @@ def test_demonstrations_count_rejections_and_keep_k_states_per_problem():
     assert len(out["seeds"]) + len(out["rejected"]) == 6 and 0 in out["seeds"]
     assert out["states"].shape == (20 * len(out["seeds"]), 12) and out["conditioning"].shape[1] == 16
     assert all(isinstance(reason, str) for reason in out["rejected"].values())
+
+
+def test_most_episodes_are_accepted_and_every_rejection_has_one_of_the_stated_reasons():
+    from lsd.drivers import REASONS
+
+    out = demonstrations(range(20), states_per_problem=5)
+    assert len(out["seeds"]) >= 14                        # 165 of seeds 0-199 are accepted
+    assert all(reason.split(" (")[0] in REASONS for reason in out["rejected"].values())
+    assert np.all(out["states"][:, [4, 6]] >= 15.0) and np.all(out["states"][:, [8, 10]] >= -6.0)
