@@ -13,7 +13,8 @@ the test complexity, columns the training complexity, drawn as ``maze_generaliza
 convergence figures: each run has a few budgets). Success is read at N = 100 and 200 as well
 (:data:`SUCCESS_NS`: at 500, uniform already solves almost every v0 maze), and ``claims.md`` gives
 the tables of :mod:`lsd.measures`: solved at each of those budgets, within 5% of the reference at 4000
-and the paired cost against uniform at 4000, with 95% bootstrap intervals.
+and the paired cost against uniform at 4000, with 95% bootstrap intervals. On v1 (the ``-v1`` mazes, whose
+queries need the maze) the runs stop at :data:`V1_BUDGETS` and cost is read at N = 1000.
 
 Example:
     >>> from lsd.experiments.maze import MAZE_GENERALIZATION, run_name
@@ -49,6 +50,9 @@ SUCCESS_N, COST_N = 500, 4000
 SUCCESS_NS = (100, 200, SUCCESS_N)
 BUDGETS = (*SUCCESS_NS, COST_N)
 QUICK_BUDGETS = (100, 200)
+#: the budgets on v1 (``--env-version v1``): the cost is read at the largest, 1000 (N = 4000 on 1500 runs of
+#: 100 problems does not fit a shared machine's budget)
+V1_BUDGETS = (*SUCCESS_NS, 1000)
 #: "nearly the best": within this many points of success rate, and a paired cost at most this against every other
 #: model
 NEAR_SUCCESS, NEAR_COST = 0.03, 1.02
@@ -62,8 +66,10 @@ def run_name(test: str, train: str) -> str:
 def _runs() -> tuple[Run, ...]:
     runs = []
     for test, env_id in TEST.items():
-        runs.append(Run(run_name(test, UNIFORM), env_id, (UNIFORM,), BUDGETS, "fmt", quick_budgets=QUICK_BUDGETS))
-        runs += [Run(run_name(test, train), env_id, (LEARNED,), BUDGETS, "fmt", model, quick_budgets=QUICK_BUDGETS)
+        runs.append(Run(run_name(test, UNIFORM), env_id, (UNIFORM,), BUDGETS, "fmt", quick_budgets=QUICK_BUDGETS,
+                        budgets_by_version={"v1": V1_BUDGETS}))
+        runs += [Run(run_name(test, train), env_id, (LEARNED,), BUDGETS, "fmt", model, quick_budgets=QUICK_BUDGETS,
+                     budgets_by_version={"v1": V1_BUDGETS})
                  for train, (model, _) in TRAIN.items()]
     return tuple(runs)
 
@@ -73,10 +79,12 @@ def _columns() -> list[str]:
 
 
 def grids(rows_by_run) -> tuple[np.ndarray, np.ndarray, tuple[int, int]]:
-    """The two tables, shape (3 test, 5 columns: the four models then uniform): success rate at the smaller
-    budget and mean normalized cost (solved runs) at the larger, with those budgets ``(n_success, n_cost)``."""
+    """The two tables, shape (3 test, 5 columns: the four models then uniform): success rate at N = 500 (else the
+    smallest budget) and mean normalized cost (solved runs) at N = 4000 (else the largest), with those budgets
+    ``(n_success, n_cost)``."""
     budgets = sorted({r["n_samples"] for rows in rows_by_run.values() for r in rows})
-    n_success, n_cost = (SUCCESS_N, COST_N) if {SUCCESS_N, COST_N} <= set(budgets) else (budgets[0], budgets[-1])
+    n_success = SUCCESS_N if SUCCESS_N in budgets else budgets[0]
+    n_cost = COST_N if COST_N in budgets else budgets[-1]
     success = np.full((len(TEST), len(_columns())), math.nan)
     cost = np.full_like(success, math.nan)
     for i, test in enumerate(TEST):
@@ -105,6 +113,11 @@ def _budgets(ev: Evaluation, label: str, wanted) -> list[int]:
     return [n for n in wanted if ev.has(label, n)]
 
 
+def _cost_n(ev: Evaluation, label: str) -> int:
+    """The budget cost is read at for ``label``: N = 4000 where it ran, else its largest (v1: 1000)."""
+    return COST_N if ev.has(label, COST_N) else int(max(ev.budgets[label]))
+
+
 def _every_model_beats_uniform(rows_by_run) -> tuple[str, bool | None]:
     """All 12 model/test cells: solved at N = 100, 200 and 500 no lower than uniform's (both may be 100%) and
     paired cost against uniform at 4000 below 1."""
@@ -115,7 +128,8 @@ def _every_model_beats_uniform(rows_by_run) -> tuple[str, bool | None]:
             a, u = _series(test, train), _series(test, UNIFORM)
             diffs = [ev.difference(a, u, n) for n in _budgets(ev, a, SUCCESS_NS)]
             cell_s = all_of(at_least(d, -1e-9) for d in diffs)
-            paired = ev.paired_cost(a, u, COST_N) if ev.has(a, COST_N) and ev.has(u, COST_N) else None
+            n_cost = _cost_n(ev, a)
+            paired = ev.paired_cost(a, u, n_cost) if ev.has(u, n_cost) else None
             cell_c = at_most(paired, 1.0 - 1e-9) if paired is not None else None
             s_ok += cell_s is True
             c_ok += cell_c is True
@@ -128,7 +142,8 @@ def _every_model_beats_uniform(rows_by_run) -> tuple[str, bool | None]:
     text = f"solved ≥ uniform's at every N of {list(SUCCESS_NS)} run in {s_ok}/12 cells"
     if worst_s:
         text += f" (smallest difference {worst_s[0].text(2)}, {worst_s[1]} from {worst_s[2]})"
-    text += f"; paired cost against uniform at N = {COST_N} below 1 in {c_ok}/12"
+    n_cost = _cost_n(_evaluation(rows_by_run, next(iter(TEST))), _series(next(iter(TEST)), UNIFORM))
+    text += f"; paired cost against uniform at N = {n_cost} below 1 in {c_ok}/12"
     if worst_c:
         text += f" (largest {worst_c[0].text(3)}, {worst_c[1]} from {worst_c[2]})"
     return text, all_of(verdicts)
@@ -136,7 +151,8 @@ def _every_model_beats_uniform(rows_by_run) -> tuple[str, bool | None]:
 
 def _same_complexity_best(rows_by_run) -> tuple[str, bool | None]:
     """On each test complexity the model trained on it is best or nearly among the four models: solved at 500
-    within 3 points of the best model's, and paired cost at 4000 against each other model at most 1.02."""
+    within 3 points of the best model's, and paired cost at 4000 (v1: 1000) against each other model at most
+    1.02."""
     parts, verdicts = [], []
     for test in TEST:
         ev = _evaluation(rows_by_run, test)
@@ -147,20 +163,19 @@ def _same_complexity_best(rows_by_run) -> tuple[str, bool | None]:
         ds = ev.difference(own, best, n)
         verdicts.append(at_least(ds, -NEAR_SUCCESS))
         line = f"{test}: solved at N = {n} {ds.text(2)} from the best other model"
-        if ev.has(own, COST_N):
-            paired = [ev.paired_cost(own, o, COST_N) for o in others]
-            worst = max(paired, key=lambda e: e.value)
-            verdicts += [at_most(e, NEAR_COST) for e in paired]
-            line += f", paired cost against the others at N = {COST_N} at most {worst.text(3)}"
-        else:
-            verdicts.append(None)
+        n_cost = _cost_n(ev, own)
+        paired = [ev.paired_cost(own, o, n_cost) for o in others]
+        worst = max(paired, key=lambda e: e.value)
+        verdicts += [at_most(e, NEAR_COST) for e in paired]
+        line += f", paired cost against the others at N = {n_cost} at most {worst.text(3)}"
         parts.append(line)
     return "same-complexity model — " + "; ".join(parts), all_of(verdicts)
 
 
 def _low_to_high_weakest(rows_by_run) -> tuple[str, bool | None]:
     """On high-complexity problems the low-trained model is the weakest of the four models: solved at 500 no
-    higher than any other's (ties count) and paired cost at 4000 against each other model at least 1."""
+    higher than any other's (ties count) and paired cost at 4000 (v1: 1000) against each other model at least
+    1."""
     ev = _evaluation(rows_by_run, "high")
     low = _series("high", "low")
     others = [_series("high", t) for t in TRAIN if t != "low"]
@@ -169,28 +184,28 @@ def _low_to_high_weakest(rows_by_run) -> tuple[str, bool | None]:
     verdicts = [at_most(d, 1e-9) for d in diffs]
     text = (f"high test problems, solved at N = {n}, low model minus Medium/High/All: "
             + ", ".join(d.text(2) for d in diffs))
-    if ev.has(low, COST_N):
-        paired = [ev.paired_cost(low, o, COST_N) for o in others]
-        verdicts += [at_least(e, 1.0) for e in paired]
-        text += f"; paired cost low / Medium/High/All at N = {COST_N}: " + ", ".join(e.text(3) for e in paired)
-    else:
-        verdicts.append(None)
+    n_cost = _cost_n(ev, low)
+    paired = [ev.paired_cost(low, o, n_cost) for o in others]
+    verdicts += [at_least(e, 1.0) for e in paired]
+    text += f"; paired cost low / Medium/High/All at N = {n_cost}: " + ", ".join(e.text(3) for e in paired)
     return text, all_of(verdicts)
 
 
 def _markdown(rows_by_run) -> str:
     """Fig. 13's tables in Markdown with 95% intervals: solved at each budget of :data:`SUCCESS_NS` run, within 5%
-    of the reference at 4000, and the paired cost against uniform at 4000."""
+    of the reference at 4000, and the paired cost against uniform at 4000 (the two at the largest budget, 1000,
+    on v1; not drawn when that budget is one of :data:`SUCCESS_NS`, as in the quick form)."""
     evs = {test: _evaluation(rows_by_run, test) for test in TEST}
     first = next(iter(TEST))
-    ran = [n for n in BUDGETS if evs[first].has(_series(first, UNIFORM), n)]
+    ran = [int(n) for n in evs[first].budgets[_series(first, UNIFORM)]]
     tables = [(f"Solved at {n} samples", n, lambda ev, test, train, n=n: ev.solved(_series(test, train), n)
                .text(percent=True)) for n in SUCCESS_NS if n in ran]
-    if COST_N in ran:
-        tables += [(f"Within 5% of the reference at {COST_N} samples", COST_N,
-                    lambda ev, test, train: ev.within(_series(test, train), COST_N).text(percent=True)),
-                   (f"Paired cost against uniform at {COST_N} samples", COST_N,
-                    lambda ev, test, train: ev.paired_cost(_series(test, train), _series(test, UNIFORM), COST_N)
+    n_cost = _cost_n(evs[first], _series(first, UNIFORM))
+    if n_cost not in SUCCESS_NS:
+        tables += [(f"Within 5% of the reference at {n_cost} samples", n_cost,
+                    lambda ev, test, train: ev.within(_series(test, train), n_cost).text(percent=True)),
+                   (f"Paired cost against uniform at {n_cost} samples", n_cost,
+                    lambda ev, test, train: ev.paired_cost(_series(test, train), _series(test, UNIFORM), n_cost)
                     .text(3))]
     out = []
     for title, n, cell in tables:
@@ -255,5 +270,8 @@ MAZE_GENERALIZATION = Experiment(
     notes=("The five runs on one test complexity share one reference per problem: the best cost any of them "
            "found (within 5%, and `normalized_cost` in results.csv and the figure's mean over solved problems).",
            "Each model was trained on 600 problems (seeds 0–599 of its own env; mixed: lsd/MazeMixed-v0), "
-           "demonstrations the best of 2 uniform FMT\\* runs at N = 1000: scripts/make_mazes.sh."),
+           "demonstrations the best of 2 uniform FMT\\* runs at N = 1000: scripts/make_mazes.sh.",
+           "On v1 (`--env-version v1`, the v0 models: the mazes' conditioning is the same) the runs stop at N = 1000 "
+           "(budgets 100, 200, 500, 1000): N = 4000 takes about 6 s per plan, 2.5 CPU-hours for the 1500 plans, "
+           "which did not fit; within 5% and the paired costs are read at N = 1000 instead of 4000."),
 )
