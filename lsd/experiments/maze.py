@@ -14,7 +14,7 @@ convergence figures: each run has a few budgets). Success is read at N = 100 and
 (:data:`SUCCESS_NS`: at 500, uniform already solves almost every v0 maze), and ``claims.md`` gives
 the tables of :mod:`lsd.measures`: solved at each of those budgets, within 5% of the reference at 4000
 and the paired cost against uniform at 4000, with 95% bootstrap intervals. On v1 (the ``-v1`` mazes, whose
-queries need the maze) the runs stop at :data:`V1_BUDGETS` and cost is read at N = 1000.
+queries need the maze) the runs stop at :data:`V1_BUDGETS` and cost is read at N = 500.
 
 Example:
     >>> from lsd.experiments.maze import MAZE_GENERALIZATION, run_name
@@ -50,9 +50,9 @@ SUCCESS_N, COST_N = 500, 4000
 SUCCESS_NS = (100, 200, SUCCESS_N)
 BUDGETS = (*SUCCESS_NS, COST_N)
 QUICK_BUDGETS = (100, 200)
-#: the budgets on v1 (``--env-version v1``): the cost is read at the largest, 1000 (N = 4000 on 1500 runs of
-#: 100 problems does not fit a shared machine's budget)
-V1_BUDGETS = (*SUCCESS_NS, 1000)
+#: the budgets on v1 (``--env-version v1``): success at each, cost at the largest (N = 4000, or 1000, on 1500 runs
+#: of 100 problems did not fit a shared machine's budget)
+V1_BUDGETS = SUCCESS_NS
 #: "nearly the best": within this many points of success rate, and a paired cost at most this against every other
 #: model
 NEAR_SUCCESS, NEAR_COST = 0.03, 1.02
@@ -114,7 +114,7 @@ def _budgets(ev: Evaluation, label: str, wanted) -> list[int]:
 
 
 def _cost_n(ev: Evaluation, label: str) -> int:
-    """The budget cost is read at for ``label``: N = 4000 where it ran, else its largest (v1: 1000)."""
+    """The budget cost is read at for ``label``: N = 4000 where it ran, else its largest (v1: 500)."""
     return COST_N if ev.has(label, COST_N) else int(max(ev.budgets[label]))
 
 
@@ -151,7 +151,7 @@ def _every_model_beats_uniform(rows_by_run) -> tuple[str, bool | None]:
 
 def _same_complexity_best(rows_by_run) -> tuple[str, bool | None]:
     """On each test complexity the model trained on it is best or nearly among the four models: solved at 500
-    within 3 points of the best model's, and paired cost at 4000 (v1: 1000) against each other model at most
+    within 3 points of the best model's, and paired cost at 4000 (v1: 500) against each other model at most
     1.02."""
     parts, verdicts = [], []
     for test in TEST:
@@ -174,7 +174,7 @@ def _same_complexity_best(rows_by_run) -> tuple[str, bool | None]:
 
 def _low_to_high_weakest(rows_by_run) -> tuple[str, bool | None]:
     """On high-complexity problems the low-trained model is the weakest of the four models: solved at 500 no
-    higher than any other's (ties count) and paired cost at 4000 (v1: 1000) against each other model at least
+    higher than any other's (ties count) and paired cost at 4000 (v1: 500) against each other model at least
     1."""
     ev = _evaluation(rows_by_run, "high")
     low = _series("high", "low")
@@ -193,20 +193,19 @@ def _low_to_high_weakest(rows_by_run) -> tuple[str, bool | None]:
 
 def _markdown(rows_by_run) -> str:
     """Fig. 13's tables in Markdown with 95% intervals: solved at each budget of :data:`SUCCESS_NS` run, within 5%
-    of the reference at 4000, and the paired cost against uniform at 4000 (the two at the largest budget, 1000,
-    on v1; not drawn when that budget is one of :data:`SUCCESS_NS`, as in the quick form)."""
+    of the reference at 4000, and the paired cost against uniform at 4000 (the two at the largest budget run
+    where 4000 was not: 500 on v1)."""
     evs = {test: _evaluation(rows_by_run, test) for test in TEST}
     first = next(iter(TEST))
     ran = [int(n) for n in evs[first].budgets[_series(first, UNIFORM)]]
     tables = [(f"Solved at {n} samples", n, lambda ev, test, train, n=n: ev.solved(_series(test, train), n)
                .text(percent=True)) for n in SUCCESS_NS if n in ran]
     n_cost = _cost_n(evs[first], _series(first, UNIFORM))
-    if n_cost not in SUCCESS_NS:
-        tables += [(f"Within 5% of the reference at {n_cost} samples", n_cost,
-                    lambda ev, test, train: ev.within(_series(test, train), n_cost).text(percent=True)),
-                   (f"Paired cost against uniform at {n_cost} samples", n_cost,
-                    lambda ev, test, train: ev.paired_cost(_series(test, train), _series(test, UNIFORM), n_cost)
-                    .text(3))]
+    tables += [(f"Within 5% of the reference at {n_cost} samples", n_cost,
+                lambda ev, test, train: ev.within(_series(test, train), n_cost).text(percent=True)),
+               (f"Paired cost against uniform at {n_cost} samples", n_cost,
+                lambda ev, test, train: ev.paired_cost(_series(test, train), _series(test, UNIFORM), n_cost)
+                .text(3))]
     out = []
     for title, n, cell in tables:
         out += [f"**{title}** (rows: test complexity; columns: training complexity, Rand. = uniform; 95% intervals)",
@@ -271,7 +270,8 @@ MAZE_GENERALIZATION = Experiment(
            "found (within 5%, and `normalized_cost` in results.csv and the figure's mean over solved problems).",
            "Each model was trained on 600 problems (seeds 0–599 of its own env; mixed: lsd/MazeMixed-v0), "
            "demonstrations the best of 2 uniform FMT\\* runs at N = 1000: scripts/make_mazes.sh.",
-           "On v1 (`--env-version v1`, the v0 models: the mazes' conditioning is the same) the runs stop at N = 1000 "
-           "(budgets 100, 200, 500, 1000): N = 4000 takes about 6 s per plan, 2.5 CPU-hours for the 1500 plans, "
-           "which did not fit; within 5% and the paired costs are read at N = 1000 instead of 4000."),
+           "On v1 (`--env-version v1`, the v0 models: the mazes' conditioning is the same) the runs stop at N = 500 "
+           "(budgets 100, 200, 500): N = 4000 takes about 6 s a plan (2.5 CPU-hours for the 1500 plans) and even "
+           "N = 1000 did not fit a machine shared by eight; within 5% and the paired costs are read at N = 500 "
+           "instead of 4000, an early reading of cost."),
 )
