@@ -96,8 +96,6 @@ class Run:
         problems: held-out problems (full run).
         quick_budgets: budgets of the quick form.
         quick_problems: problems of the quick form.
-        budgets_by_version: budgets of the full run on other env versions (:func:`for_version`), where they
-            differ from ``budgets``.
     """
 
     name: str
@@ -109,7 +107,6 @@ class Run:
     problems: int = 100
     quick_budgets: tuple[int, ...] = (50, 200)
     quick_problems: int = 2
-    budgets_by_version: dict[str, tuple[int, ...]] = field(default_factory=dict)
 
     def config(self, out: Path, quick: bool, workers: int, references: Path | None = None) -> EvalConfig:
         model = None if self.model is None else str(shipped_model_dir(self.model))
@@ -216,8 +213,7 @@ def for_version(experiment: Experiment, version: str) -> Experiment:
         raise InvalidInput("env_version", f"one of {list(ENV_VERSIONS)}", version)
     if version == experiment.env_version:
         return experiment
-    runs = tuple(replace(run, env_id=versioned_env(run.env_id, version), model=versioned_model(run.model, version),
-                         budgets=run.budgets_by_version.get(version, run.budgets))
+    runs = tuple(replace(run, env_id=versioned_env(run.env_id, version), model=versioned_model(run.model, version))
                  for run in experiment.runs)
     figures = experiment.figures
     if figures is not None:
@@ -322,12 +318,12 @@ def renormalize_by_references(experiment: Experiment, out: Path, rows_by_run: di
         InvalidInput: on ``references``: a file missing, or made for other problems than the rows'.
     """
     changed = {}
-    for run in experiment.runs:
-        path = reference_file(references, run.env_id)
-        rows = rows_by_run[run.name]
-        costs = load_reference(path, run.env_id, sorted({int(r["seed"]) for r in rows}), field="references")
+    for name, env_id in {run.name: run.env_id for run in experiment.runs}.items():
+        path = reference_file(references, env_id)
+        rows = rows_by_run[name]
+        costs = load_reference(path, env_id, sorted({int(r["seed"]) for r in rows}), field="references")
         add_normalized_cost(rows, reference=costs, reference_label="file:" + reference_digest(path)[:16])
-        changed.update({(run.name, str(r["problem"]), r["sampler"], str(r["n_samples"])): r for r in rows})
+        changed.update({(name, str(r["problem"]), r["sampler"], str(r["n_samples"])): r for r in rows})
     lines = (out / "results.csv").read_bytes().decode().splitlines(keepends=True)
     header = next(csv.reader(io.StringIO(lines[0])))
     at = {k: header.index(k) for k in ("run", "problem", "sampler", "n_samples", "normalized_cost", "reference")}
