@@ -96,6 +96,8 @@ class Run:
         problems: held-out problems (full run).
         quick_budgets: budgets of the quick form.
         quick_problems: problems of the quick form.
+        budgets_by_version: budgets of the full run on other env versions (:func:`for_version`), where they
+            differ from ``budgets``.
     """
 
     name: str
@@ -107,6 +109,7 @@ class Run:
     problems: int = 100
     quick_budgets: tuple[int, ...] = (50, 200)
     quick_problems: int = 2
+    budgets_by_version: dict[str, tuple[int, ...]] = field(default_factory=dict)
 
     def config(self, out: Path, quick: bool, workers: int, references: Path | None = None) -> EvalConfig:
         model = None if self.model is None else str(shipped_model_dir(self.model))
@@ -213,7 +216,8 @@ def for_version(experiment: Experiment, version: str) -> Experiment:
         raise InvalidInput("env_version", f"one of {list(ENV_VERSIONS)}", version)
     if version == experiment.env_version:
         return experiment
-    runs = tuple(replace(run, env_id=versioned_env(run.env_id, version), model=versioned_model(run.model, version))
+    runs = tuple(replace(run, env_id=versioned_env(run.env_id, version), model=versioned_model(run.model, version),
+                         budgets=run.budgets_by_version.get(version, run.budgets))
                  for run in experiment.runs)
     figures = experiment.figures
     if figures is not None:
