@@ -314,15 +314,18 @@ def reference_kind(rows: Sequence[dict]) -> str:
 
 def renormalize_by_references(experiment: Experiment, out: Path, rows_by_run: dict[str, list[dict]],
                               references) -> None:
-    """Normalize the rows of every run of ``experiment`` by its env's reference file in ``references``
-    (:func:`reference_file`; in place, ``reference`` = ``file:<sha256 prefix>``), and write ``out/results.csv``
-    again with those rows' ``normalized_cost`` and ``reference`` replaced (every other field and line as it was).
+    """Normalize the rows of every run of ``experiment`` (and of its RL runs in ``rows_by_run``) by its env's
+    reference file in ``references`` (:func:`reference_file`; in place, ``reference`` = ``file:<sha256 prefix>``),
+    and write ``out/results.csv`` again with those rows' ``normalized_cost`` and ``reference`` replaced (every
+    other field and line as it was).
 
     Raises:
         InvalidInput: on ``references``: a file missing, or made for other problems than the rows'.
     """
     changed = {}
-    for name, env_id in {run.name: run.env_id for run in experiment.runs}.items():
+    runs = {run.name: run.env_id for run in experiment.runs}
+    runs.update({name: env_id for name, env_id in experiment_rl_runs(experiment).items() if name in rows_by_run})
+    for name, env_id in runs.items():
         path = reference_file(references, env_id)
         rows = rows_by_run[name]
         costs = load_reference(path, env_id, sorted({int(r["seed"]) for r in rows}), field="references")

@@ -68,18 +68,18 @@ def test_claims_only_renormalizes_by_the_reference_and_rewrites_two_columns(best
     moved = {head.index("normalized_cost"), head.index("reference")}
     for a, b in zip(old[1:], new[1:]):
         assert [x for i, x in enumerate(a) if i not in moved] == [x for i, x in enumerate(b) if i not in moved]
-        if b[head.index("run")] == "uniform":  # the experiment's run (rows of other runs stay as they were)
-            assert b[head.index("reference")] == rows[0]["reference"]
-        else:
-            assert b == a
-    written = {(int(b[0]), b[1], int(b[2])): b[head.index("normalized_cost")] for b in new[1:]
-               if b[head.index("run")] == "uniform"}
-    assert len(written) == len(rows)
-    for r in rows:
-        assert written[(r["problem"], r["sampler"], r["n_samples"])] == str(r["normalized_cost"])
+        assert b[head.index("reference")] == rows[0]["reference"]  # the RL arm's rows too, where it ran
+    every = [r for run_rows in report["rows"].values() for r in run_rows]
+    assert reference_kind(every) == "column"
+    written = {(b[head.index("run")], int(b[0]), b[1], int(b[2])): b[head.index("normalized_cost")] for b in new[1:]}
+    assert len(written) == len(every)
+    for name, run_rows in report["rows"].items():
+        for r in run_rows:
+            assert written[(name, r["problem"], r["sampler"], r["n_samples"])] == str(r["normalized_cost"])
+            if r["success"]:
+                assert math.isclose(r["normalized_cost"], r["cost"] / reference[r["seed"]])
     claims = (out / "claims.md").read_text()
-    if set(report["rows"]) == {"uniform"}:  # every row of the file is normalized by the reference
-        assert "Reference costs: every run is normalized by its env's independent reference file" in claims
+    assert "Reference costs: every run is normalized by its env's independent reference file" in claims
     assert f"--references {refs}" in claims and "--reference " in claims
 
 
