@@ -51,7 +51,8 @@ import numpy as np
 from lsd_envs.worlds.lane_change import CAR_LENGTH, LANE_WIDTH, LaneChangeSpec, lane_centers
 from planners.errors import InvalidInput
 
-__all__ = ["DriverEpisode", "PARAMETER_RANGES", "demonstrations", "drive", "draw_parameters", "lane_change_world"]
+__all__ = ["DriverEpisode", "PARAMETER_RANGES", "REASONS", "demonstrations", "drive", "draw_parameters", "driver_record",
+           "episode_states_at", "lane_change_world"]
 
 #: simulation step (s), recording step (s), the episode limit (s)
 DT, RECORD_DT, HORIZON = 0.05, 0.1, 20.0
@@ -291,3 +292,65 @@ def demonstrations(seeds, states_per_problem: int = 20) -> dict:
             "conditioning": np.concatenate(cond) if cond else np.zeros((0, 16), np.float32),
             "seeds": np.array(kept, dtype=np.int64), "rejected": rejected, "params": params,
             "costs": np.array(costs), "red_leads": np.array(leads, dtype=bool)}
+
+
+def episode_states_at(episode: DriverEpisode, phases) -> np.ndarray:
+    """The episode's exact states at the time fractions ``phases`` (k,) of its duration, (k, 12): the 20 Hz
+    constant-jerk steps rebuilt from the start and the recorded jerks, then propagated within the step."""
+    phases = np.asarray(phases, dtype=np.float64)
+    s = episode.states[0].astype(np.float64).copy()
+    traj = [s.copy()]
+    for j in episode.jerks:
+        p, v, a = s[:4], s[4:8], s[8:]
+        s = np.concatenate([p + v * DT + a * DT**2 / 2 + j * DT**3 / 6, v + a * DT + j * DT**2 / 2, a + j * DT])
+        traj.append(s.copy())
+    n = len(episode.jerks)
+    out = np.empty((phases.size, 12))
+    for i, t in enumerate(phases * episode.duration):
+        k = min(int(t // DT), max(n - 1, 0))
+        if n == 0:
+            out[i] = traj[0]
+            continue
+        tau, j, x = t - k * DT, episode.jerks[k], traj[k]
+        p, v, a = x[:4], x[4:8], x[8:]
+        out[i] = np.concatenate([p + v * tau + a * tau**2 / 2 + j * tau**3 / 6, v + a * tau + j * tau**2 / 2,
+                                 a + j * tau])
+    return out
+
+
+def driver_record(env_id: str, env_kwargs: dict, seed: int, states_per_problem: int, phases: str = "even",
+                  dependent: int = 1, store_paths: bool = True) -> dict:
+    """One problem of ``lsd generate --source drivers``: the drivers' episode on the problem the env draws at
+    ``seed`` (episode seed = problem seed), as a record of :mod:`lsd.dataset_format` (``solved`` = accepted;
+    ``x`` the states at the placed phases of its duration, ``path`` its 10 Hz states) plus ``driver``: the
+    parameters, the outcome and who leads at the end."""
+    import json
+    import time
+
+    from lsd.demonstrations import placed_phases
+    from lsd_envs.nontrivial import direct_connection_free
+    from lsd_envs.registration import make_env
+
+    t0 = time.perf_counter()
+    env = make_env(env_id, **env_kwargs)
+    _, info = env.reset(seed=int(seed))
+    unwrapped = env.unwrapped
+    spec = unwrapped.world
+    if not isinstance(spec, LaneChangeSpec):
+        raise InvalidInput("env_id", "a lane-change env (the drivers drive lane-change problems)", env_id)
+    ep = drive(spec, int(seed))
+    phase = placed_phases(int(states_per_problem), phases, int(dependent))
+    out = {"seed": int(seed), "solved": bool(ep.accepted), "run_costs": [ep.cost if ep.accepted else math.inf],
+           "y": np.asarray(unwrapped.conditioning_vector(), dtype=np.float32),
+           "problem_json": json.dumps(unwrapped.problem_dict(), separators=(",", ":")),
+           "cost": ep.cost if ep.accepted else math.inf, "path": ep.states if ep.accepted and store_paths else None,
+           "x": np.zeros((0, 12), np.float32), "phase": np.zeros(0, np.float32), "spacing": None, "n_invalid": 0,
+           "rejected_draws": int(info.get("rejected_draws", 0)), "trivial": direct_connection_free(unwrapped.problem),
+           "driver": {"seed": int(seed), "accepted": bool(ep.accepted), "reason": ep.reason,
+                      "red_leads": bool(ep.red_leads), "duration": round(float(ep.duration), 6),
+                      "cost": float(ep.cost), "params": ep.params}}
+    if ep.accepted:
+        out["x"] = episode_states_at(ep, phase).astype(np.float32)
+        out["phase"] = phase.astype(np.float32)
+    out["time_s"] = time.perf_counter() - t0
+    return out

@@ -11,6 +11,15 @@ warning) and computes the rest; the result equals an uninterrupted run, byte
 for byte. Different settings against an existing dataset raise
 :class:`DatasetError` unless ``overwrite=True``.
 
+**Sources.** ``source="planner"`` (default) plans each problem as above;
+``source="drivers"`` (lane-change envs) drives it with the scripted drivers of
+:mod:`lsd.drivers` (episode seed = problem seed): an accepted episode is a
+solved problem whose ``K`` states lie at the placed phases of its duration and
+whose path is its 10 Hz states; a rejected one is an unsolved problem. The
+manifest's ``drivers`` holds the parameter ranges, the rejections counted by
+reason and the acceptance rate, and each shard entry's ``drivers`` every
+episode's parameters and outcome.
+
 **Parallelism and stopping.** Problems go to :class:`lsd.jobs.JobRunner`: local
 worker processes (``workers``) or a Dask cluster (``scheduler``: an address or a
 ``distributed.Client``; its workers need this package installed). Ctrl-C or
@@ -62,16 +71,18 @@ from planners.errors import DatasetError, InvalidInput
 from planners.registry import PLANNERS, check_planner_options, planner_class
 from wrappers.samplers import SamplerSpec, check_model_dir, set_decoder_threads
 
-__all__ = ["DEFAULT_SHARD_SIZE", "GenerateConfig", "generate_dataset", "run_generate"]
+__all__ = ["DEFAULT_SHARD_SIZE", "SOURCES", "GenerateConfig", "generate_dataset", "run_generate"]
 
 DEFAULT_SHARD_SIZE = 100
+#: where demonstrations come from: planned (``planner``) or the scripted lane-change drivers (``drivers``)
+SOURCES = ("planner", "drivers")
 #: settings that define a dataset's content (a resume must match them all)
 _SETTING_KEYS = ("env_id", "env_kwargs", "first_seed", "n_problems", "planner", "n_samples", "runs",
                  "states_per_problem", "shard_size", "store_paths", "sampler", "model_sha256", "planner_kwargs",
-                 "dependent", "phases")
+                 "dependent", "phases", "source")
 #: what a manifest written before a setting existed means by it
 _SETTING_DEFAULTS = {"sampler": "uniform", "model_sha256": None, "planner_kwargs": {}, "dependent": 1,
-                     "phases": "even"}
+                     "phases": "even", "source": "planner"}
 
 
 @dataclass
@@ -102,6 +113,8 @@ class GenerateConfig:
         phases: where the states lie along each plan: ``"even"`` (ends included) or ``"spread"`` (sets of
             ``dependent`` states, one in each ``dependent``-th of the plan:
             :func:`lsd.demonstrations.spread_phases`; ``states_per_problem`` a multiple of ``dependent``).
+        source: ``"planner"`` (default) or ``"drivers"`` (module docstring; lane-change envs only, no
+            sampler, model or planner options, one run).
     """
 
     out: str | os.PathLike
@@ -123,8 +136,11 @@ class GenerateConfig:
     planner_kwargs: dict = field(default_factory=dict)
     dependent: int = 1
     phases: str = "even"
+    source: str = "planner"
 
     def __post_init__(self) -> None:
+        if self.source not in SOURCES:
+            raise InvalidInput("source", f"one of {list(SOURCES)}", self.source)
         if self.env_id not in ENVS:
             raise InvalidInput("env_id", f"one of {sorted(ENVS)}", self.env_id)
         positive_int(self.n_problems, "n_problems")
@@ -163,6 +179,15 @@ class GenerateConfig:
         self.planner_kwargs = check_planner_options(self.planner, self.planner_kwargs)
         if self.model is not None:
             self.model = str(self.model)
+        if self.source == "drivers":
+            if not ENVS[self.env_id].entry_point_text.startswith("lsd_envs.envs.lane_change:"):
+                raise InvalidInput("env_id", "a lane-change env for source 'drivers' (the drivers drive two cars "
+                                   "changing lanes)", self.env_id)
+            for name, default in (("sampler", "uniform"), ("model", None), ("planner_kwargs", {}), ("runs", 1)):
+                if getattr(self, name) != default and not (name == "runs" and self.runs == DEFAULT_RUNS):
+                    raise InvalidInput(name, "to be left out for source 'drivers' (no planner runs)",
+                                       getattr(self, name))
+            self.runs = 1
         check_output_dir(self.out, "out")
 
     def record(self, model_sha256: str | None) -> dict:
@@ -178,6 +203,8 @@ class GenerateConfig:
             settings["planner_kwargs"] = self.planner_kwargs
         if self.dependent != 1 or self.phases != "even":  # and datasets of single states, evenly placed
             settings.update(dependent=int(self.dependent), phases=self.phases)
+        if self.source != "planner":
+            settings.update(source=self.source, planner=None, n_samples=None, runs=1)
         return settings
 
 
@@ -189,6 +216,30 @@ def generate_dataset(out, env_id: str, n_problems: int, *, progress: bool = True
 
 def _solve_task(task: dict) -> dict:
     return solve_demonstration(**task)
+
+
+def _drive_task(task: dict) -> dict:
+    from lsd.drivers import driver_record
+
+    return driver_record(**task)
+
+
+def _drivers_summary(manifest: dict) -> dict:
+    """The manifest's ``drivers``: parameter ranges, rejections by reason, acceptance, red-leads share."""
+    from lsd.drivers import PARAMETER_RANGES, REASONS
+
+    episodes = [e for s in manifest["shards"] for e in s.get("drivers", [])]
+    rejected = {r: 0 for r in REASONS}
+    for e in episodes:
+        if not e["accepted"]:
+            key = e["reason"].split(" (")[0]
+            rejected[key] = rejected.get(key, 0) + 1
+    accepted = [e for e in episodes if e["accepted"]]
+    return {"module": "lsd.drivers", "episode_seed": "the problem's seed (SeedSequence([seed]))",
+            "parameter_ranges": {k: list(v) for k, v in PARAMETER_RANGES.items()},
+            "episodes": len(episodes), "accepted": len(accepted), "rejected": rejected,
+            "acceptance": round(len(accepted) / len(episodes), 6) if episodes else None,
+            "red_leads_share": round(sum(e["red_leads"] for e in accepted) / len(accepted), 6) if accepted else None}
 
 
 def run_generate(config: GenerateConfig, *, progress: bool = True,
@@ -216,7 +267,8 @@ def run_generate(config: GenerateConfig, *, progress: bool = True,
     # before anything is written, and tells the shapes
     env = make_env(config.env_id, **config.env_kwargs)
     env.reset(seed=int(config.first_seed))
-    planner_class(config.planner)(env.unwrapped.problem).check_memory(config.n_samples)
+    if config.source == "planner":
+        planner_class(config.planner)(env.unwrapped.problem).check_memory(config.n_samples)
     directory = Path(config.out)
     directory.mkdir(parents=True, exist_ok=True)
     with DirectoryLock(directory, "lsd generate"):
@@ -283,6 +335,15 @@ def _generate(config: GenerateConfig, directory: Path, settings: dict, first, pr
             manifest["recipe"] += (f"; dependent sets of {k} states, phases {settings['phases']}"
                                    + (f": set j of S at (i + (j + 1/2) / S) / {k}, i < {k} (S = "
                                       f"{config.states_per_problem // k})" if settings["phases"] == "spread" else ""))
+        if config.source == "drivers":
+            placement = (f"dependent sets of {settings['dependent']} states, phases {settings['phases']}"
+                         if "phases" in settings else "even phases, ends included")
+            manifest["recipe"] = ("scripted IDM/MOBIL lane-change drivers (lsd.drivers), episode seed = problem "
+                                  "seed, accepted when every 20 Hz step passes the motion check and the joint goal "
+                                  f"is reached in 20 s; {config.states_per_problem} states of each accepted episode "
+                                  f"at fractions of its duration ({placement}), exact on its constant-jerk steps")
+    if config.source == "drivers":
+        manifest["drivers"] = _drivers_summary(manifest)
     write_manifest(directory, manifest)
     done = _finished_shards(directory, manifest)
 
@@ -291,11 +352,20 @@ def _generate(config: GenerateConfig, directory: Path, settings: dict, first, pr
         return range(lo, min(lo + config.shard_size, config.first_seed + config.n_problems))
 
     pending = [i for i in range(n_shards) if i not in done]
-    tasks = [{"env_id": config.env_id, "env_kwargs": config.env_kwargs, "seed": s, "planner": config.planner,
-              "n_samples": config.n_samples, "runs": config.runs, "states_per_problem": config.states_per_problem,
-              "sampler": config.sampler, "model": config.model, "planner_kwargs": config.planner_kwargs,
-              **({"phases": config.phases, "dependent": config.dependent} if "phases" in settings else {})}
-             for i in pending for s in shard_seeds(i)]
+    if config.source == "drivers":
+        fn = _drive_task
+        tasks = [{"env_id": config.env_id, "env_kwargs": config.env_kwargs, "seed": s,
+                  "states_per_problem": config.states_per_problem, "phases": config.phases,
+                  "dependent": config.dependent, "store_paths": config.store_paths}
+                 for i in pending for s in shard_seeds(i)]
+    else:
+        fn = _solve_task
+        tasks = [{"env_id": config.env_id, "env_kwargs": config.env_kwargs, "seed": s, "planner": config.planner,
+                  "n_samples": config.n_samples, "runs": config.runs,
+                  "states_per_problem": config.states_per_problem, "sampler": config.sampler, "model": config.model,
+                  "planner_kwargs": config.planner_kwargs,
+                  **({"phases": config.phases, "dependent": config.dependent} if "phases" in settings else {})}
+                 for i in pending for s in shard_seeds(i)]
     if not tasks:
         return manifest
     runner = JobRunner(workers=config.workers, scheduler=config.scheduler, progress=progress,
@@ -309,7 +379,7 @@ def _generate(config: GenerateConfig, directory: Path, settings: dict, first, pr
         return {"solved": solved[0]}
 
     try:
-        with closing(runner.map(_solve_task, tasks, total=config.n_problems,
+        with closing(runner.map(fn, tasks, total=config.n_problems,
                                 initial=config.n_problems - len(tasks), postfix=postfix)) as results:
             for rec in results:
                 records.append(rec)
@@ -317,8 +387,12 @@ def _generate(config: GenerateConfig, directory: Path, settings: dict, first, pr
                 if len(records) < len(shard_seeds(i)):
                     continue
                 entry = write_shard(directory, i, records, d, y_dim, config.runs, config.store_paths)
+                if config.source == "drivers":
+                    entry["drivers"] = [r["driver"] for r in records]
                 records = []
                 manifest["shards"].append(entry)
+                if config.source == "drivers":
+                    manifest["drivers"] = _drivers_summary(manifest)
                 write_manifest(directory, manifest)
                 if on_shard is not None:
                     on_shard(entry)

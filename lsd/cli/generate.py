@@ -7,6 +7,11 @@ writes compressed ``.npz`` shards of 100 problems and ``manifest.json`` to the
 folder, and resumes where it stopped when run again with the same settings
 (Ctrl-C stops it cleanly). See :mod:`lsd.demonstrations` for the recipe and
 :mod:`lsd.dataset_format` for the files.
+
+    lsd generate --env lsd/LaneChange-v0 --source drivers --problems 5000 --out data/lane_change
+
+drives the lane-change problems with the scripted drivers of :mod:`lsd.drivers`
+instead (accepted episodes are the solved problems).
 """
 
 from __future__ import annotations
@@ -17,7 +22,7 @@ import time
 
 from lsd.cli.common import add_max_memory, add_planner_option, apply_max_memory, json_object, planner_options
 from lsd.demonstrations import DEFAULT_RUNS, DEFAULT_SAMPLES, DEFAULT_STATES, PHASES
-from lsd.generate import DEFAULT_SHARD_SIZE, GenerateConfig, run_generate
+from lsd.generate import DEFAULT_SHARD_SIZE, SOURCES, GenerateConfig, run_generate
 from planners.registry import PLANNERS
 
 #: GenerateConfig parameter -> flag, where the names differ
@@ -29,6 +34,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--env", required=True, help="environment id (see `lsd envs`)")
     parser.add_argument("--problems", type=int, required=True, metavar="M", help="number of problems M")
     parser.add_argument("--out", required=True, metavar="DIR", help="dataset folder (created; resumed if it exists)")
+    parser.add_argument("--source", default=SOURCES[0], choices=SOURCES,
+                        help="planner (default: plan each problem) or drivers (lane-change envs: the scripted "
+                             "IDM/MOBIL drivers of lsd.drivers; no planner options)")
     parser.add_argument("--planner", default="fmt", choices=sorted(PLANNERS), help="planner (default fmt)")
     add_planner_option(parser)
     parser.add_argument("--samples", type=int, default=DEFAULT_SAMPLES, metavar="N",
@@ -76,7 +84,8 @@ def run(args) -> int:
         shard_size=args.shard_size, env_kwargs=json_object(args.env_kwargs, "--env-kwargs"),
         store_paths=not args.no_paths, workers=None if args.scheduler else args.workers, scheduler=args.scheduler,
         overwrite=args.overwrite, sampler=args.sampler, model=args.model,
-        planner_kwargs=planner_options(args.planner_option), dependent=args.dependent, phases=args.phases)
+        planner_kwargs=planner_options(args.planner_option), dependent=args.dependent, phases=args.phases,
+        source=args.source)
     t0 = time.perf_counter()
     manifest = run_generate(config, progress=not args.no_progress)
     c = manifest["counts"]
