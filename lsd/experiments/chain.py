@@ -100,7 +100,8 @@ def _figures(out: Path, rows_by_run, quick: bool, env_version: str = "v0") -> li
 
 CHAIN = Experiment(
     name="chain", figure="Fig. 9",
-    summary="Chain8 (8-DoF kinematic chain among 10 cubes): learned λ = 0.5 and 0.9 against uniform and hybrid, FMT*.",
+    summary="Chain8 (8-DoF kinematic chain among cubes: 10 on -v0; 20–30 within its reach, goal ball 0.1, non-trivial "
+            "problems on -v1): learned λ = 0.5 and 0.9 against uniform and hybrid, FMT*.",
     runs=(Run("fmt", ENV_ID, ("uniform", "hybrid", *LEARNED), CHAIN_BUDGETS, "fmt", "chain8", quick_budgets=(50, 100)),),
     claims=(Claim("within approximately 25 ms, learned sampling exceeds uniform sampling after 300 ms", _fast_beats_slow),
             Claim("similar performance increases to the other systems (per sample: better cost, no fewer solved)",
