@@ -1,12 +1,104 @@
-"""Shared fixtures: small problems with known optima."""
+"""Shared fixtures (small problems with known optima) and the rule that marks the ``serial`` tests.
+
+The README's test command runs the suite in two phases: ``-n 2 -m "not serial"`` (two pytest-xdist workers),
+then ``-m serial`` alone. A test is serial when what it asserts depends on the wall clock or on the machine's
+load, which a second worker changes: a time limit kept to within tens of milliseconds, a job that must stop
+within seconds of a signal (and a race between the signal and the job's progress), compile time against run
+time, an OMPL solve given seconds rather than samples, an elapsed time bounded within about ten times its
+honest value. Subprocess ``timeout=`` hang guards and bounds of seconds on millisecond refusals stay in the
+parallel phase. ``tests/test_serial_tests.py`` fails on a test that reads the clock or sends a signal and is
+in neither list below.
+"""
 
 import os
+import re
 import signal
 
 import numpy as np
 import pytest
 
 from planners.core import box_world_problem
+
+#: Node ids (relative to the repository root) of the serial tests; ``*`` matches anything, and a pattern
+#: without ``[`` also matches the test's parametrized cases.
+SERIAL_TESTS = (
+    # signals: the job stops within seconds, and the signal must land between its first and last part
+    "tests/faults/test_signals.py::*",
+    "tests/lsd/test_reference.py::test_ctrl_c_keeps_finished_problems_and_the_same_command_resumes_without_repeating_them",
+    "tests/lsd/test_rl_checkpoint.py::test_signals_wait_for_a_commit_then_arrive",
+    "tests/lsd/test_rl_checkpoint.py::test_ctrl_c_at_a_checkpoint_then_resume_keeps_every_validation_row",
+    # time limits kept to 10 % + 50 ms, and work done within a time limit
+    "tests/faults/test_budgets.py::*",
+    "tests/envs/test_world_checks.py::test_world_conformance[*-check_time_limit_honoured[*",
+    "tests/planners/test_conformance.py::test_planner_conformance[*-check_time_budget_respected]",
+    "tests/envs/test_bad_input_worlds.py::test_a_fine_chain_resolution_honours_the_time_limit",
+    "tests/envs/test_bad_input_worlds.py::test_a_long_chain_edge_stops_at_the_deadline_and_pieces_give_the_same_answers",
+    "tests/envs/test_bad_input_worlds.py::test_the_spacecraft_honours_the_time_limit",
+    "tests/planners/test_rrt_star.py::test_wall_not_solved_quickly",
+    "tests/planners/test_rrt_star.py::test_time_limit_respected",
+    "tests/planners/test_rrt_star.py::test_large_tree_is_valid_and_path_passes_a_finer_independent_check",
+    "tests/planners/test_bit_star.py::test_wall_not_solved_quickly",
+    "tests/planners/test_bit_star.py::test_time_limit_respected",
+    "tests/planners/test_prm.py::test_time_limit_only",
+    "tests/planners/test_fmt.py::test_walled_off_goal_is_not_solved",
+    "tests/planners/test_crowding.py::test_time_limit_stops_the_density_estimate_and_local_graph",
+    "tests/faults/test_memory.py::test_every_planner_refuses_huge_n_before_allocating",
+    "tests/faults/test_memory.py::test_cli_plan_refuses_1e8_samples_at_once",
+    "tests/faults/test_memory.py::test_cli_3e6_samples_with_a_time_limit_is_refused_or_stopped",
+    "tests/faults/test_memory.py::test_cli_evaluate_refuses_1e8_samples_before_writing",
+    "tests/faults/test_memory.py::test_fine_resolution_is_checked_in_pieces_with_bounded_memory",
+    "tests/faults/test_memory.py::test_model_config_with_huge_widths_is_refused_before_allocating",
+    "tests/lsd/test_rl.py::test_tiny_train_then_evaluate_with_rl",
+    # OMPL's planners are given seconds, not samples: what they find in 0.2 s depends on the load
+    "tests/planners/test_ompl.py::*",
+    # compilation against run time, on a cold numba cache
+    "tests/planners/test_compile_time.py::*",
+    "tests/lsd/test_evaluate.py::test_time_s_never_includes_compilation",
+)
+
+#: Tests that read the clock or send a signal but assert nothing a second worker changes, with the reason.
+PARALLEL_DESPITE_THE_CLOCK = {
+    "tests/planners/test_rrt_star.py::test_wall_with_time_limit_is_budget_exhausted":
+        "the goal is walled off: every time limit ends budget-exhausted",
+    "tests/planners/test_bit_star.py::test_wall_with_time_limit_is_budget_exhausted":
+        "the goal is walled off: every time limit ends budget-exhausted",
+    "tests/planners/test_edge_keys.py::test_a_time_limited_solve_finds_what_an_unlimited_one_finds":
+        "a 60 s limit on a solve of well under a second",
+    "tests/envs/test_bad_input_worlds.py::test_a_million_asteroids_are_refused_before_any_is_drawn":
+        "10 s for a refusal of milliseconds",
+    "tests/envs/test_bad_input_worlds.py::test_a_chain_resolution_outside_its_range_is_refused":
+        "--time-limit is passed; the refusal comes before any planning",
+    "tests/faults/test_resume.py::test_a_failed_argument_does_not_block_the_corrected_rerun":
+        "--time-limit is passed; what is checked is the refusal and the rerun",
+    "tests/benchmarks/test_ompl_peer.py::test_rejects_bad_arguments":
+        "time_limit is refused, not used",
+}
+
+
+def _serial_pattern(pattern: str) -> re.Pattern:
+    regex = ".*".join(map(re.escape, pattern.split("*")))
+    return re.compile(regex if "[" in pattern else regex + r"(\[.*)?")
+
+
+SERIAL_PATTERNS = tuple(_serial_pattern(p) for p in SERIAL_TESTS)
+
+
+def is_serial(nodeid: str) -> bool:
+    """Whether the test with this node id is in ``SERIAL_TESTS``.
+
+    Example:
+        >>> is_serial("tests/planners/test_prm.py::test_time_limit_only"), is_serial("tests/test_docs.py::test_x")
+        (True, False)
+    """
+    return any(p.fullmatch(nodeid) for p in SERIAL_PATTERNS)
+
+
+@pytest.hookimpl(tryfirst=True)  # before ``-m`` deselects by marker
+def pytest_collection_modifyitems(config, items):
+    """Mark the tests of ``SERIAL_TESTS`` ``serial``."""
+    for item in items:
+        if is_serial(item.nodeid):
+            item.add_marker(pytest.mark.serial)
 
 
 def pytest_configure(config):
