@@ -50,6 +50,7 @@ from planners.registry import PLANNERS, check_planner_options, planner_class
 from planners.result import Status
 from planners.samplers import MixtureSampler
 from wrappers.learned_sampler import LearnedSampler
+from wrappers.ood_guard import GuardedMixture
 from wrappers.samplers import SamplerSpec, cached_model, check_model_dir, set_decoder_threads
 
 __all__ = ["EvalConfig", "evaluate_problem", "read_problem_file", "run_evaluation"]
@@ -197,6 +198,17 @@ def _rejection_rate(sampler) -> float:
     return math.nan
 
 
+def _guard_fields(sampler, spec: SamplerSpec) -> dict:
+    """``lambda_used`` and ``ood`` of a row: what the out-of-distribution guard decided (the spec's λ and no
+    finding for an unguarded mixture of a learned sampler; NaN and empty for other samplers)."""
+    if isinstance(sampler, GuardedMixture):
+        report = sampler.report or {}
+        return {"lambda_used": float(report.get("lambda_used", sampler.base_lam)), "ood": report.get("ood", "")}
+    if isinstance(sampler, MixtureSampler) and isinstance(sampler.primary, LearnedSampler):
+        return {"lambda_used": float(spec.lam), "ood": ""}
+    return {"lambda_used": math.nan, "ood": ""}
+
+
 def evaluate_problem(task: EvalTask) -> list[dict]:
     """All samplers x budgets on one problem; returns its rows (normalized_cost left empty)."""
     env = make_env(task.env_id, **task.env_kwargs)
@@ -216,12 +228,16 @@ def evaluate_problem(task: EvalTask) -> list[dict]:
             result = cls(problem, sampler, seed=seed, **task.planner_kwargs).solve_or_exhausted(
                 n_samples=n, time_limit=task.time_limit)
             exhausted = result.status == Status.SAMPLER_EXHAUSTED
+            guard = _guard_fields(sampler, spec)
+            if isinstance(sampler, GuardedMixture) and sampler.report is not None:
+                result.info["guard"] = sampler.report  # the result says what the guard decided
             rows.append(ResultRow(
                 problem=task.index, sampler=str(spec), n_samples=int(n), success=bool(result.success),
                 cost=float(result.cost) if result.success else math.nan, time_s=float(result.time_s),
                 collision_checks=int(result.collision_checks), planner=task.planner, seed=int(task.seed),
                 status=result.status.value, n_used=int(result.n_used),
-                rejection_rate=result.info["rejection_rate"] if exhausted else _rejection_rate(sampler)).as_dict())
+                rejection_rate=result.info["rejection_rate"] if exhausted else _rejection_rate(sampler),
+                **guard).as_dict())
     if task.rl:
         rows.extend(rl_rows(list(task.rl), task.env_id, seed=task.seed, index=task.index,
                             problem=env.unwrapped.problem_dict()))

@@ -43,6 +43,10 @@ class ResultRow:
     (or a rollout's status for RL rows); ``rejection_rate`` is the learned sampler's (NaN for others);
     ``reference`` says what ``normalized_cost`` divides by: ``"best"`` (the best cost any run found) or
     ``"file:<sha256 prefix>"`` (an independent reference file's cost, :func:`add_normalized_cost`).
+    ``lambda_used`` is the learned share a λ-mixture drew with (λ, or less where the out-of-distribution
+    guard shrank it, :mod:`wrappers.ood_guard`; NaN for samplers without one) and ``ood`` the guard's tests
+    that tripped (``"rejection"``, ``"condition"``, both joined by ``+``; empty when none did or no guard
+    ran). Results files written before these two columns existed read as they are (rows without them).
     """
 
     problem: int
@@ -59,6 +63,8 @@ class ResultRow:
     n_used: int = 0
     rejection_rate: float = math.nan
     reference: str = ""
+    lambda_used: float = math.nan
+    ood: str = ""
 
     def as_dict(self) -> dict:
         """The row as the dict the pipelines pass around and :func:`write_results` writes."""

@@ -7,13 +7,20 @@ reference; the occupancy grid's shape for a grid CNN), trains with checkpoints
 under ``OUT/checkpoints`` (an interrupted run resumes where it stopped; one
 training at a time per folder) and
 writes ``model.safetensors`` + ``config.json`` (load with
-:func:`wrappers.learning.model_io.load_model`) and ``training.json`` (history,
-held-out ELBO, timings). Rows are held out by problem: the last
-``val_fraction`` of the dataset, which is ordered by problem. Several datasets
-(rounds of iterative retraining, say) train one model on their union
-(:func:`union_of_datasets`): the held-out problems are then the highest
-``val_fraction`` of the seeds any of them holds, with their rows from every
-dataset, so no held-out problem is trained on under another dataset's name.
+:func:`wrappers.learning.model_io.load_model`), ``training.json`` (history with
+training and held-out reconstruction and KL, held-out ELBO, timings, the split,
+early stopping, the conditioning's per-feature range) and ``learning_curve.png``
+(:func:`lsd.learning_curve.plot_learning_curve`). Whole problems are held out
+(``"val_split": "problem"`` in ``training.json`` and the model's metadata): the
+highest ``floor(val_fraction · seeds)`` seeds, every row of each
+(:func:`union_of_datasets`; models trained before this record no split: they
+held out the last ``val_fraction`` of the rows, which could cut one problem in
+two). Several datasets (rounds of iterative retraining, say) train one model on
+their union: the held-out problems are then the highest ``val_fraction`` of the
+seeds any of them holds, with their rows from every dataset, so no held-out
+problem is trained on under another dataset's name. ``early_stopping=P`` stops
+once the held-out loss has not improved for ``P`` logged evaluations and keeps
+the best evaluation's weights.
 
 Example:
     >>> import tempfile, os
@@ -25,7 +32,7 @@ Example:
     ...     result = train_model("lsd/Geometric2D-v0", os.path.join(d, "data"), os.path.join(d, "model"),
     ...                          steps=20, hidden=(16,), progress=False, num_threads=1)
     ...     sorted(os.listdir(os.path.join(d, "model")))
-    ['checkpoints', 'config.json', 'model.safetensors', 'training.json']
+    ['checkpoints', 'config.json', 'learning_curve.png', 'model.safetensors', 'training.json']
 """
 
 from __future__ import annotations
@@ -40,6 +47,7 @@ import numpy as np
 
 from lsd.dataset_format import MANIFEST, load_dataset, read_manifest
 from lsd.directory_lock import DirectoryLock
+from lsd.learning_curve import plot_learning_curve
 from lsd.outputs import check_output_dir
 from lsd_envs.registration import make_env
 from lsd_envs.worlds.problem_io import write_json_atomic
@@ -49,7 +57,12 @@ from planners.errors import DatasetError, InvalidInput
 from wrappers.learning.dependent import stack_dependent
 from wrappers.learning.training import TrainConfig, TrainResult, train_cvae
 
-__all__ = ["default_recon_weights", "dependent_rows", "train_model", "union_of_datasets"]
+__all__ = ["CURVE_FILE", "VAL_SPLIT", "default_recon_weights", "dependent_rows", "train_model", "union_of_datasets"]
+
+#: the learning curve's file in the model folder
+CURVE_FILE = "learning_curve.png"
+#: how held-out rows are chosen (recorded as ``val_split``): whole problems, never rows of a trained-on one
+VAL_SPLIT = "problem"
 
 
 def dependent_rows(x: np.ndarray, y: np.ndarray, problem: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
@@ -164,27 +177,20 @@ def train_model(env_id: str | None, data, out, *, dependent: int = 1, recon_weig
         if loaded and x.shape[1] != loaded[0][0].shape[1]:
             raise DatasetError(f"{folder}: states of {x.shape[1]} values; {folders[0]} has {loaded[0][0].shape[1]}")
         loaded.append((x, y, meta))
-    if len(loaded) == 1:
-        x, y, meta = loaded[0]
-        group, n_val = meta["problem"], None
-    else:
-        x, y, group, n_val = union_of_datasets(loaded, settings.val_fraction)
+    x, y, group, n_val = union_of_datasets(loaded, settings.val_fraction)  # whole problems held out
     if x.shape[0] < 10:
         raise DatasetError(f"{', '.join(map(os.fspath, folders))}: expected at least 10 rows to train on, "
                            f"got {x.shape[0]}")
     dependent = positive_int(dependent, "dependent")
     d = x.shape[1]
-    if dependent > 1:
-        if n_val is None:
-            x, y = dependent_rows(x, y, group, dependent)
-        else:  # the training and the held-out rows each on their own, so n_val counts the latter's sets
-            cut = x.shape[0] - n_val
-            xt, yt = dependent_rows(x[:cut], y[:cut], group[:cut], dependent)
-            if n_val:
-                xv, yv = dependent_rows(x[cut:], y[cut:], group[cut:], dependent)
-                x, y, n_val = np.concatenate([xt, xv]), np.concatenate([yt, yv]), xv.shape[0]
-            else:
-                x, y = xt, yt
+    if dependent > 1:  # the training and the held-out rows each on their own, so n_val counts the latter's sets
+        cut = x.shape[0] - n_val
+        xt, yt = dependent_rows(x[:cut], y[:cut], group[:cut], dependent)
+        if n_val:
+            xv, yv = dependent_rows(x[cut:], y[cut:], group[cut:], dependent)
+            x, y, n_val = np.concatenate([xt, xv]), np.concatenate([yt, yv]), xv.shape[0]
+        else:
+            x, y = xt, yt
         if x.shape[0] < 10:
             longest = int(np.unique(group, return_counts=True)[1].max())
             raise InvalidInput("dependent", f"at most {longest} (the states of one solution in {data}) and "
@@ -203,17 +209,24 @@ def train_model(env_id: str | None, data, out, *, dependent: int = 1, recon_weig
     config = dataclasses.replace(settings, recon_weights=recon_weights, grid_shape=grid_shape)
     (out / "checkpoints").mkdir(parents=True, exist_ok=True)
     hashes = [m["dataset_sha256"] for _, _, m in loaded]
-    metadata = {"env_id": env_id, "dependent": dependent, "rows": int(x.shape[0])}
+    metadata = {"env_id": env_id, "dependent": dependent, "rows": int(x.shape[0]), "val_split": VAL_SPLIT,
+                "held_out_rows": n_val}
     if len(loaded) == 1:
         metadata.update(data_manifest_hash=hashes[0], data_dir=os.fspath(folders[0]))
     else:  # the union's identity: the sha256 of its datasets' hashes, one per line, in the given order
         metadata.update(data_manifest_hash=hashlib.sha256("\n".join(map(str, hashes)).encode()).hexdigest(),
-                        data_manifest_hashes=hashes, data_dir=[os.fspath(f) for f in folders],
-                        held_out_rows=n_val)
+                        data_manifest_hashes=hashes, data_dir=[os.fspath(f) for f in folders])
     with DirectoryLock(out / "checkpoints", "lsd train"):
         result = train_cvae(x, y, config, out_dir=out / "checkpoints", progress=progress, metadata=metadata,
                             n_val=n_val, model_dir=out)
         final = {k: (v if math.isfinite(v) else None) for k, v in (result.final or {}).items()}
-        write_json_atomic(out / "training.json", {"config": config.record(), "final": final,
-                                                  "wall_time_s": result.wall_time, "history": result.history})
+        write_json_atomic(out / "training.json", {
+            "config": config.record(), "final": final, "final_train": result.final_train or {},
+            "wall_time_s": result.wall_time,
+            "val_split": VAL_SPLIT, "held_out_rows": n_val, "training_rows": int(x.shape[0]) - n_val,
+            "early_stopping": result.early_stopping, "condition_range": result.condition_range,
+            "history": result.history})
+        best = (result.early_stopping or {}).get("best_step")
+        plot_learning_curve(result.history, out / CURVE_FILE, title=f"{env_id}: {int(x.shape[0]) - n_val} training "
+                            f"rows, {n_val} held out (whole problems)", best_step=best)
     return result

@@ -4,7 +4,11 @@ Decoded states outside the bounds or in collision are rejected and redrawn in
 batches, so the planner gets exactly ``n`` valid states; ``rejection_rate``
 reports how many decoder draws that cost. A model trained on dependent sample
 sets (``k`` states per row, ``x_dim = k·d``) is split back into ``k`` states
-per draw (``dependent=k``).
+per draw (``dependent=k``). :meth:`LearnedSampler.probe` draws one batch and
+reports its rejection rate (its valid states are the next ones returned), and
+:meth:`LearnedSampler.condition_excess` how far the problem's conditioning lies
+outside the training conditions' range: what the out-of-distribution guard
+(:mod:`wrappers.ood_guard`) reads.
 
 Example:
     >>> import numpy as np
@@ -67,6 +71,50 @@ class LearnedSampler(Sampler):
         self.dim = problem.dim
         self.max_rounds = positive_int(max_rounds, "max_rounds")
         self.max_draws_factor = positive_int(max_draws_factor, "max_draws_factor")
+        self._pending = np.zeros((0, self.dim))  # valid states of a probe, returned first
+
+    def reset(self, seed=None) -> None:
+        super().reset(seed)
+        self._pending = np.zeros((0, self.dim))
+
+    def probe(self, m: int) -> float:
+        """Decode ``m`` states, keep the valid ones for the next :meth:`sample` calls; their rejection rate.
+
+        The draws count in :attr:`rejection_rate` as every other draw does.
+
+        Example:
+            >>> import numpy as np
+            >>> from planners.core import box_world_problem
+            >>> from wrappers.learning.cvae import CVAE
+            >>> problem = box_world_problem(([0, 0], [1, 1]), [], [0.1, 0.1], [0.9, 0.9], 0.05)
+            >>> model = CVAE(x_dim=2, y_dim=1, latent_dim=2, hidden=(8,))
+            >>> model.fit_normalization(np.full((50, 2), 5.0) + np.random.default_rng(0).random((50, 2)),
+            ...                         np.zeros((50, 1)))         # trained on states far outside [0, 1]^2
+            >>> LearnedSampler(model, [0.0], problem, rng=0).probe(64)
+            1.0
+        """
+        m = positive_int(m, "m")
+        cand = self._draw(m)
+        ok = np.asarray(self.problem.is_valid(cand), dtype=bool)
+        self.drawn += m
+        self.accepted += int(ok.sum())
+        self._pending = np.concatenate([self._pending, cand[ok]])
+        return 1.0 - float(ok.mean())
+
+    def condition_excess(self) -> np.ndarray | None:
+        """How far each feature of the conditioning lies outside the model's training range, (y_dim,).
+
+        0 inside ``[min, max]``; outside, the distance to the nearer end in units of the feature's
+        training range ``max - min`` (of 1 where the feature was constant in training). None when the
+        model records no range (``model.condition_range``, models trained before it was recorded).
+        """
+        ranges = getattr(self.model, "condition_range", None)
+        if ranges is None:
+            return None
+        low, high = (np.asarray(r, dtype=np.float64) for r in ranges)
+        y = self.y.astype(np.float64)
+        width = np.where(high > low, high - low, 1.0)
+        return np.maximum(np.maximum(low - y, y - high), 0.0) / width
 
     def _draw(self, k: int) -> np.ndarray:
         rows = -(-k // self.dependent)
@@ -80,11 +128,16 @@ class LearnedSampler(Sampler):
         n = positive_int(n, "n", minimum=0)
         if n == 0:
             return np.zeros((0, self.dim))
-        states, drawn, valid = rejection_fill(self._draw, self.problem.is_valid, n, max_rounds=self.max_rounds,
-                                              what="LearnedSampler", max_draws=max(self.max_draws_factor * n, 100_000))
+        ready, self._pending = self._pending[:n], self._pending[n:]
+        if ready.shape[0] == n:
+            return ready
+        rest = n - ready.shape[0]
+        states, drawn, valid = rejection_fill(self._draw, self.problem.is_valid, rest, max_rounds=self.max_rounds,
+                                              what="LearnedSampler",
+                                              max_draws=max(self.max_draws_factor * rest, 100_000))
         self.drawn += drawn
         self.accepted += valid
-        return states
+        return np.concatenate([ready, states]) if ready.shape[0] else states
 
     @property
     def rejection_rate(self) -> float:

@@ -42,15 +42,18 @@ class LearnedSampling(gym.Wrapper, gym.utils.RecordConstructorArgs):
         lam: learned fraction λ in [0, 1] (0.5 by default, the paper's choice).
         decay: per-call decay of λ (1.0: constant).
         dependent: states per model row (dependent sample sets); default x_dim / d.
+        guard: the out-of-distribution guard (:mod:`wrappers.ood_guard`): True on, False off, None (default)
+            on for a model that records its training conditions' range, off for older ones.
 
     Raises:
         InvalidInput / ModelFileError: the env is not a planning env, or the model is for
             another env id or takes conditions of another size.
     """
 
-    def __init__(self, env: gym.Env, model, lam: float = 0.5, decay: float = 1.0, dependent: int | None = None):
+    def __init__(self, env: gym.Env, model, lam: float = 0.5, decay: float = 1.0, dependent: int | None = None,
+                 guard: bool | None = None):
         gym.utils.RecordConstructorArgs.__init__(self, model=model if isinstance(model, str) else None, lam=lam,
-                                                 decay=decay, dependent=dependent)
+                                                 decay=decay, dependent=dependent, guard=guard)
         gym.Wrapper.__init__(self, env)
         base = env.unwrapped
         if not isinstance(base, PlanningEnv):
@@ -65,7 +68,12 @@ class LearnedSampling(gym.Wrapper, gym.utils.RecordConstructorArgs):
         if not 0.0 <= float(lam) <= 1.0:
             raise InvalidInput("lam", "a fraction in [0, 1]", lam)
         check_model_for_env(model, env, self.metadata, source=self.source)
-        self.sampler_spec = SamplerSpec.parse(f"learned:{float(lam)!r}:{float(decay)!r}", field="lam, decay")
+        if guard not in (None, True, False):
+            raise InvalidInput("guard", "True, False or None (on for models that record their conditions' range)",
+                               guard)
+        text = f"learned:{float(lam)!r}:{float(decay)!r}" + ("" if guard is None else f":{int(guard)}")
+        self.sampler_spec = SamplerSpec.parse(text, field="lam, decay")
+        self.guard = guard
         self.model = model
         self.lam = float(lam)
         self.decay = float(decay)

@@ -4,10 +4,15 @@ Spec grammar (as ``lsd evaluate --samplers``, ``lsd generate --sampler`` and ``l
 ``KIND[:p1[:p2 ...]]``, each kind one entry of :data:`SAMPLER_KINDS` with its parameters and what it needs:
 
 * ``uniform``, ``hybrid`` — the torch-free samplers of :data:`planners.samplers.registry.SAMPLERS`;
-* ``learned:λ[:decay]`` — the λ-mixture of the learned (CVAE) sampler and uniform
+* ``learned:λ[:decay[:guard]]`` — the λ-mixture of the learned (CVAE) sampler and uniform
   samples (``learned`` alone is λ = 0.5; ``decay`` makes λ shrink per call), built by
   :meth:`planners.samplers.MixtureSampler.with_uniform`; needs a ``model`` and the
-  problem's ``conditioning``;
+  problem's ``conditioning``. ``guard`` 1 turns on the out-of-distribution guard
+  (:class:`wrappers.ood_guard.GuardedMixture`: λ shrinks where the first learned batch is
+  mostly invalid or the conditioning lies outside the training range), 0 turns it off;
+  left out, it is on for models that record their training conditions' range (those
+  trained by this version's ``lsd train``) and off for older ones, so results of the
+  models trained before it stay as they were;
 * ``rl-rollouts:λ`` — the λ-mixture of states from noisy rollouts of an RL policy
   from the start (:class:`~wrappers.rollout_sampler.RolloutSampler`) and uniform
   samples; needs a ``policy`` and its ``policy_env``.
@@ -45,7 +50,7 @@ from planners.errors import InvalidInput, ModelFileError
 from planners.samplers import MixtureSampler, Sampler
 from planners.samplers.registry import SAMPLERS
 
-__all__ = ["RESOURCES", "SAMPLER_KINDS", "SamplerKind", "SamplerSpec", "SpecParameter", "cached_model",
+__all__ = ["GUARD_AUTO", "RESOURCES", "SAMPLER_KINDS", "SamplerKind", "SamplerSpec", "SpecParameter", "cached_model",
            "check_model_dir", "check_model_for_env", "files_stamp", "make_sampler", "register_sampler_kind",
            "set_decoder_threads"]
 
@@ -62,12 +67,16 @@ class SpecParameter:
     low: float
     high: float
     low_open: bool = False
+    integer: bool = False
 
     def check(self, value: float) -> bool:
+        """Whether ``value`` is allowed: the default (which may stand for "not given"), or in the interval."""
         above = value > self.low if self.low_open else value >= self.low
-        return above and value <= self.high
+        return value == self.default or (above and value <= self.high and (not self.integer or value == int(value)))
 
     def describe(self) -> str:
+        if self.integer:
+            return f"{self.name} one of {list(range(int(self.low), int(self.high) + 1))}"
         return f"{self.name} in {'(' if self.low_open else '['}{self.low:g}, {self.high:g}]"
 
 
@@ -198,12 +207,21 @@ def _build_registered(spec: SamplerSpec, problem, seed, **resources) -> Sampler:
     return SAMPLERS[spec.kind](problem, rng=seed)
 
 
+#: ``guard`` of ``learned`` left out: on where the model records its training conditions' range
+GUARD_AUTO = -1.0
+
+
 def _build_learned(spec: SamplerSpec, problem, seed, *, model, conditioning, dependent=None) -> Sampler:
     if isinstance(model, (str, bytes, os.PathLike)):
         model = cached_model(model)[0]
     from wrappers.learned_sampler import LearnedSampler
 
     learned = LearnedSampler(model, conditioning, problem, rng=seed, dependent=dependent or model.x_dim // problem.dim)
+    guard = spec.value("guard")
+    if guard == 1 or (guard == GUARD_AUTO and getattr(model, "condition_range", None) is not None):
+        from wrappers.ood_guard import GuardedMixture
+
+        return GuardedMixture.with_uniform(learned, problem, lam=spec.lam, decay=spec.decay, seed=seed)
     return MixtureSampler.with_uniform(learned, problem, lam=spec.lam, decay=spec.decay, seed=seed)
 
 
@@ -217,7 +235,8 @@ def _build_rollouts(spec: SamplerSpec, problem, seed, *, policy, policy_env) -> 
 _LAM = SpecParameter("lam", 0.5, 0.0, 1.0)
 for _name in SAMPLERS:
     register_sampler_kind(SamplerKind(_name, _build_registered, summary=f"{_name} samples of the free space"))
-register_sampler_kind(SamplerKind("learned", _build_learned, (_LAM, SpecParameter("decay", 1.0, 0.0, 1.0, True)),
+register_sampler_kind(SamplerKind("learned", _build_learned, (_LAM, SpecParameter("decay", 1.0, 0.0, 1.0, True),
+                                                               SpecParameter("guard", GUARD_AUTO, 0, 1, integer=True)),
                                   frozenset({"model", "conditioning"}), frozenset({"dependent"}),
                                   "the λ-mixture of a trained CVAE's samples and uniform ones"))
 register_sampler_kind(SamplerKind("rl-rollouts", _build_rollouts, (_LAM,), frozenset({"policy", "policy_env"}),

@@ -4,9 +4,10 @@
 
 writes ``model.safetensors`` + ``config.json`` to ``--out`` (load with
 ``wrappers.learning.model_io.load_model``), ``training.json`` (history, held-out ELBO,
-timings) and checkpoints under ``--out/checkpoints`` so an interrupted run
-resumes where it stopped (see :mod:`lsd.train`). Rows are held out by problem (the last
-``--val-fraction`` of the dataset, which is ordered by problem). ``--data A B`` trains one model
+timings), ``learning_curve.png`` (training and held-out reconstruction and KL) and checkpoints
+under ``--out/checkpoints`` so an interrupted run resumes where it stopped (see :mod:`lsd.train`).
+Whole problems are held out (the highest ``--val-fraction`` of the seeds); ``--early-stopping P``
+stops once the held-out loss has not improved for ``P`` logged evaluations and keeps the best weights. ``--data A B`` trains one model
 on the union of several datasets (say, rounds of iterative retraining); the held-out problems are
 then the highest ``--val-fraction`` of all their seeds, with those problems' rows from every dataset.
 """
@@ -46,6 +47,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--val-fraction", type=float, default=0.2)
     parser.add_argument("--checkpoint-every", type=int, default=2000)
     parser.add_argument("--log-every", type=int, default=500)
+    parser.add_argument("--early-stopping", type=int, default=None, metavar="PATIENCE",
+                        help="stop once the held-out loss has not improved for PATIENCE logged evaluations (every "
+                             "--log-every steps) and keep the best evaluation's weights (default: run every step)")
     parser.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's)")
     parser.add_argument("--device", default="cpu",
                         help="torch device to train on: cpu (default) or cuda[:i] (refused where torch sees no GPU)")
@@ -66,10 +70,15 @@ def run(args) -> int:
                          hidden=int_list(args.hidden, "--hidden"), dropout=args.dropout, seed=args.seed,
                          val_fraction=args.val_fraction, checkpoint_every=args.checkpoint_every,
                          log_every=args.log_every, tensorboard_dir=args.tensorboard, num_threads=args.threads,
-                         device=args.device)
+                         device=args.device, early_stopping=args.early_stopping)
     final = result.final
     val = (f"held-out loss {final['val_loss']:.4f}, negative ELBO {final['val_nelbo']:.3f} nats" if final
            else "no held-out split")
     print(f"trained {result.steps_run} steps in {result.wall_time:.1f} s ({result.steps_per_second:.0f} steps/s); {val}")
+    stop = result.early_stopping
+    if stop is not None:
+        ended = f"stopped at step {stop['stopped_at']}" if stop["stopped_at"] is not None else "ran every step"
+        print(f"early stopping: {ended}; kept the weights of step {stop['best_step']} "
+              f"(held-out loss {stop['best_val_loss']:.4f})")
     print(f"wrote {args.out}/model.safetensors and {args.out}/config.json")
     return 0

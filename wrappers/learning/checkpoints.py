@@ -32,9 +32,12 @@ def _rng_from_list(values: list[int]) -> torch.Tensor:
     return torch.tensor(values, dtype=torch.uint8)
 
 
-def write_checkpoint(out_dir: Path, step: int, model, optimizer, gen, meta: dict) -> None:
-    """Write the run's state at ``step`` (weights, Adam state, RNG states, ``meta``); drop older tensors."""
+def write_checkpoint(out_dir: Path, step: int, model, optimizer, gen, meta: dict,
+                     extra_tensors: dict | None = None) -> None:
+    """Write the run's state at ``step`` (weights, Adam state, RNG states, ``meta``, and ``extra_tensors`` under
+    their own names, e.g. ``best.<name>`` for early stopping's best weights); drop older tensors."""
     tensors = {f"model.{k}": v for k, v in model.state_dict().items()}
+    tensors.update(extra_tensors or {})
     scalars: dict[str, dict] = {}
     for idx, state in optimizer.state_dict()["state"].items():
         for key, value in state.items():

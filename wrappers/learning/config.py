@@ -58,6 +58,9 @@ class TrainConfig:
             None = leave torch's setting. One thread is often as fast for small
             models and far steadier on a busy machine. Bit-for-bit resumption
             assumes the same thread count.
+        early_stopping: patience, in logged evaluations: stop once the held-out loss has not improved
+            on its best for this many evaluations in a row, and keep the best evaluation's weights
+            (needs held-out rows); None = run every step and keep the last weights.
 
     Example:
         >>> TrainConfig(steps=10, hidden=[32, 32]).hidden
@@ -86,6 +89,7 @@ class TrainConfig:
     grid_channels: tuple[int, ...] = (8, 16)
     grid_features: int = 32
     num_threads: int | None = None
+    early_stopping: int | None = None
 
     def memory_estimate(self, x_dim: int = 1, y_dim: int = 0, cond_dim: int = 0, rows: int = 0) -> tuple[float, float]:
         """Estimated bytes of training: ``(weights, peak)``.
@@ -153,6 +157,11 @@ class TrainConfig:
         self.grid_features = positive_int(self.grid_features, "grid_features")
         if self.num_threads is not None:
             self.num_threads = positive_int(self.num_threads, "num_threads")
+        if self.early_stopping is not None:
+            self.early_stopping = positive_int(self.early_stopping, "early_stopping")
+            if self.val_fraction == 0:
+                raise InvalidInput("early_stopping", "no patience (None) when nothing is held out (val_fraction 0)",
+                                   self.early_stopping)
 
     def record(self) -> dict:
         """JSON-friendly dictionary (tuples as lists)."""

@@ -169,6 +169,9 @@ class CVAE(nn.Module):
         self.register_buffer("x_std", torch.ones(self.x_dim))
         self.register_buffer("y_mean", torch.zeros(self.y_dim))
         self.register_buffer("y_std", torch.ones(self.y_dim))
+        #: per-feature (min, max) of the training conditions, arrays (y_dim,), where the training recorded them
+        #: (:func:`wrappers.learning.model_io.load_model` sets it from ``config.json``); None otherwise
+        self.condition_range: tuple | None = None
 
     # ------------------------------------------------------------------ config
     def get_config(self) -> dict:

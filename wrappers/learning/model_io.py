@@ -46,6 +46,8 @@ import struct
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from planners.core.files import atomic_write_bytes
 from planners.core.validation import parse_json
 from planners.errors import InvalidInput, MissingDependency, ModelFileError
@@ -60,7 +62,8 @@ except ImportError as err:  # pragma: no cover - exercised only without the extr
 
 from wrappers.learning.cvae import CVAE
 
-__all__ = ["save_model", "load_model", "check_samples", "tensor_header", "FORMAT", "FORMAT_VERSION", "MODEL_FILE",
+__all__ = ["save_model", "load_model", "check_samples", "read_condition_range", "tensor_header", "FORMAT",
+           "FORMAT_VERSION", "MODEL_FILE",
            "CONFIG_FILE", "DECODE_BOUND"]
 
 FORMAT = "lsd-cvae"
@@ -262,8 +265,34 @@ def load_model(directory: str | os.PathLike, device: str = "cpu") -> tuple[CVAE,
     load_state(model, tensors, path)
     model.eval()
     check_samples(model, path)
+    model.condition_range = read_condition_range(config, model.y_dim, cfg_path)
     model.to(device)
     return model, config
+
+
+def read_condition_range(config: dict, y_dim: int, path: str | os.PathLike = "config.json"):
+    """The training conditions' per-feature ``(min, max)`` arrays of ``metadata.condition_range``, or None for a
+    model that does not record it (trained before it was recorded).
+
+    Raises:
+        ModelFileError: naming ``path``, when the record is not two lists of ``y_dim`` finite numbers, min <= max.
+    """
+    record = (config.get("metadata") or {}).get("condition_range") if isinstance(config.get("metadata"), dict) \
+        else None
+    if record is None:
+        return None
+    try:
+        low = np.asarray(record["min"], dtype=np.float64)
+        high = np.asarray(record["max"], dtype=np.float64)
+    except (KeyError, TypeError, ValueError):
+        raise ModelFileError(f"{path}: field 'metadata.condition_range' must be {{'min': [...], 'max': [...]}}, "
+                             f"got {str(record)[:80]}") from None
+    if low.shape != (y_dim,) or high.shape != (y_dim,) or not (np.isfinite(low).all() and np.isfinite(high).all()) \
+            or np.any(low > high):
+        raise ModelFileError(f"{path}: field 'metadata.condition_range' must hold {y_dim} finite values in 'min' and "
+                             f"'max' with min <= max (the model takes {y_dim} conditions), got shapes {low.shape} "
+                             f"and {high.shape}")
+    return low, high
 
 
 def check_samples(model: CVAE, path: str | os.PathLike = "the model") -> None:

@@ -65,15 +65,19 @@ from wrappers.learning.cvae import CVAE
 from wrappers.learning.loss import negative_elbo, objective
 from wrappers.learning.model_io import save_model
 
-__all__ = ["TrainConfig", "TrainResult", "TrainingDiverged", "train_cvae", "CHECKPOINT_FILE", "CHECKPOINT_VERSION"]
+__all__ = ["TrainConfig", "TrainResult", "TrainingDiverged", "train_cvae", "condition_range", "CHECKPOINT_FILE",
+           "CHECKPOINT_VERSION", "TRAIN_EVAL_ROWS"]
 
 
 class TrainingDiverged(LsdError, ArithmeticError):
     """The training loss became NaN or infinite."""
 
 #: Config fields that may change between an interrupted run and its resumption.
-_RESUMABLE_CHANGES = frozenset({"steps", "checkpoint_every", "log_every", "tensorboard_dir", "device", "num_threads"})
+_RESUMABLE_CHANGES = frozenset({"steps", "checkpoint_every", "log_every", "tensorboard_dir", "device", "num_threads",
+                                "early_stopping"})
 _EVAL_CHUNK = 8192
+#: training rows evaluated at each log step, as the held-out ones are (``train_eval_*`` in the history)
+TRAIN_EVAL_ROWS = 4096
 
 
 @dataclass
@@ -85,13 +89,22 @@ class TrainResult:
         history: one dict per ``log_every`` steps: ``step``, ``train_loss``,
             ``train_recon``, ``train_kl`` (means over those steps) and, with a
             validation split, ``val_loss``, ``val_recon``, ``val_kl`` and
-            ``val_nelbo`` (see :func:`wrappers.learning.loss.negative_elbo`).
+            ``val_nelbo`` (see :func:`wrappers.learning.loss.negative_elbo`), and ``train_eval_loss``,
+            ``train_eval_recon``, ``train_eval_kl``: the same measure on a fixed subset of at most
+            :data:`TRAIN_EVAL_ROWS` training rows (eval mode, the same fixed noise), so the two curves
+            compare like with like.
         final: the validation metrics of the final model (empty without a split).
+        final_train: the same on the fixed training subset (``train_eval_loss``, ``_recon``, ``_kl``; empty
+            without a split).
         wall_time: seconds spent in this call.
         steps_run: Adam steps taken in this call.
         resumed_from: the checkpoint step this call started from, or None.
         config: the configuration used.
         out_dir: where checkpoints and ``model/`` were written, or None.
+        early_stopping: with ``config.early_stopping``: ``patience``, ``best_step`` and ``best_val_loss``
+            (the evaluation whose weights the model holds), ``stopped_at`` (the step training stopped at,
+            None when it ran every step); None without early stopping.
+        condition_range: per-feature ``{"min": [...], "max": [...]}`` of the training rows' conditions.
     """
 
     model: CVAE
@@ -102,6 +115,9 @@ class TrainResult:
     resumed_from: int | None
     config: TrainConfig
     out_dir: Path | None = None
+    early_stopping: dict | None = None
+    condition_range: dict | None = None
+    final_train: dict | None = None
 
     @property
     def steps_per_second(self) -> float:
@@ -137,8 +153,9 @@ def _summary_writer(logdir: str):
     return SummaryWriter(log_dir=logdir)
 
 
-def _evaluate(model: CVAE, x_val, y_val, config: TrainConfig, weights, device) -> dict:
-    """Validation metrics with fixed noise (generator seeded seed + 1)."""
+def _evaluate(model: CVAE, x_val, y_val, config: TrainConfig, weights, device, prefix: str = "val") -> dict:
+    """Metrics of rows ``x_val, y_val`` with fixed noise (generator seeded seed + 1), keys ``<prefix>_loss``,
+    ``_recon``, ``_kl``, ``_nelbo``."""
     if x_val is None:
         return {}
     was_training = model.training
@@ -157,11 +174,61 @@ def _evaluate(model: CVAE, x_val, y_val, config: TrainConfig, weights, device) -
     recon, kl = recon_sum / n, kl_sum / n
     loss = recon + config.beta * kl
     return {
-        "val_loss": loss,
-        "val_recon": recon,
-        "val_kl": kl,
-        "val_nelbo": negative_elbo(loss, model, config.beta, config.recon_weights),
+        f"{prefix}_loss": loss,
+        f"{prefix}_recon": recon,
+        f"{prefix}_kl": kl,
+        f"{prefix}_nelbo": negative_elbo(loss, model, config.beta, config.recon_weights),
     }
+
+
+def _metrics(model: CVAE, held, fit, config: TrainConfig, weights, device) -> dict:
+    """The held-out metrics (``val_*``) and the same on the fixed training subset (``train_eval_*``, no NELBO)."""
+    out = _evaluate(model, *held, config, weights, device)
+    train = _evaluate(model, *fit, config, weights, device, prefix="train_eval")
+    train.pop("train_eval_nelbo", None)
+    return {**out, **train}
+
+
+def condition_range(y: np.ndarray) -> dict:
+    """Per-feature ``{"min": [...], "max": [...]}`` of conditions ``y`` (rows, y_dim), as JSON lists.
+
+    Example:
+        >>> import numpy as np
+        >>> condition_range(np.array([[0.0, 5.0], [2.0, 1.0]]))
+        {'min': [0.0, 1.0], 'max': [2.0, 5.0]}
+    """
+    y = np.asarray(y, dtype=np.float64)
+    return {"min": y.min(axis=0).tolist(), "max": y.max(axis=0).tolist()}
+
+
+class _EarlyStopping:
+    """The best held-out loss seen, its step and weights, and how many evaluations since it."""
+
+    def __init__(self, patience: int, state: dict | None = None, best: dict | None = None):
+        self.patience = patience
+        state = state or {}
+        self.best_loss = state.get("best_val_loss", math.inf)
+        self.best_loss = math.inf if self.best_loss is None else float(self.best_loss)
+        self.best_step = state.get("best_step")
+        self.since = int(state.get("evaluations_since_best", 0))
+        self.stopped_at = state.get("stopped_at")
+        self.best = best  # {name: tensor} of the best weights (CPU copies)
+
+    def update(self, step: int, val_loss: float, model: CVAE) -> bool:
+        """Record an evaluation; True when training should stop."""
+        if val_loss < self.best_loss:
+            self.best_loss, self.best_step, self.since = val_loss, step, 0
+            self.best = {k: v.detach().cpu().clone() for k, v in model.state_dict().items()}
+        else:
+            self.since += 1
+        if self.since >= self.patience:
+            self.stopped_at = step
+        return self.stopped_at is not None
+
+    def record(self) -> dict:
+        return {"patience": self.patience, "best_step": self.best_step,
+                "best_val_loss": self.best_loss if math.isfinite(self.best_loss) else None,
+                "evaluations_since_best": self.since, "stopped_at": self.stopped_at}
 
 
 def _check_compatible(record: dict, config: TrainConfig, data_sha: str, path: Path, n_val: int | None = None) -> None:
@@ -305,6 +372,14 @@ def _train(x, y, config: TrainConfig, out_dir, progress: bool, resume: bool, met
     x_val = torch.from_numpy(x[n_train:].astype(np.float32)) if n_val else None
     y_val = torch.from_numpy(y[n_train:].astype(np.float32)) if n_val else None
 
+    if config.early_stopping is not None and not n_val:
+        raise InvalidInput("early_stopping", "held-out rows to stop on (n_val > 0 or val_fraction > 0)",
+                           config.early_stopping)
+    fit_rows = np.linspace(0, n_train - 1, min(n_train, TRAIN_EVAL_ROWS)).round().astype(np.int64)
+    held = (x_val, y_val)
+    pick = torch.from_numpy(fit_rows).to(device)
+    fit = (x_tr[pick].cpu(), y_tr[pick].cpu()) if n_val else (None, None)
+    stopper = _EarlyStopping(config.early_stopping) if config.early_stopping is not None else None
     step, history, sums = 0, [], [0.0, 0.0, 0.0, 0]
     resumed_from = None
     out_path = Path(out_dir) if out_dir is not None else None
@@ -318,13 +393,25 @@ def _train(x, y, config: TrainConfig, out_dir, progress: bool, resume: bool, met
             restore_checkpoint(record, tensors, model, optimizer, gen, ckpt)
             step, history, sums = int(record["step"]), list(record["history"]), list(record["sums"])
             resumed_from = step
+            if stopper is not None:
+                best = {k[len("best."):]: v for k, v in tensors.items() if k.startswith("best.")}
+                stopper = _EarlyStopping(config.early_stopping, record.get("early_stopping"), best or None)
 
     writer = _summary_writer(config.tensorboard_dir) if config.tensorboard_dir is not None else None
     meta = {"config": config.record(), "data_sha256": data_sha, "n_train": n_train, "n_val": n_val}
+
+    def checkpoint() -> None:
+        extra = {}
+        if stopper is not None:
+            extra = {"early_stopping": stopper.record()}
+        best = {f"best.{k}": v for k, v in stopper.best.items()} if stopper is not None and stopper.best else None
+        write_checkpoint(out_path, step, model, optimizer, gen, {**meta, **extra, "history": history, "sums": sums},
+                         extra_tensors=best)
+
     start_step = step
     bar = tqdm(total=config.steps, initial=step, desc="train cvae", unit="step", disable=not progress)
     try:
-        while step < config.steps:
+        while step < config.steps and (stopper is None or stopper.stopped_at is None):
             idx = torch.randint(n_train, (config.batch_size,), generator=gen)
             eps = torch.randn((config.batch_size, config.latent_dim), generator=gen)
             idx_d = idx.to(device)
@@ -348,8 +435,10 @@ def _train(x, y, config: TrainConfig, out_dir, progress: bool, resume: bool, met
                 count = sums[3]
                 entry = {"step": step, "train_loss": sums[0] / count, "train_recon": sums[1] / count,
                          "train_kl": sums[2] / count}
-                entry.update(_evaluate(model, x_val, y_val, config, weights, device))
+                entry.update(_metrics(model, held, fit, config, weights, device))
                 history.append(entry)
+                if stopper is not None:
+                    stopper.update(step, entry["val_loss"], model)
                 sums = [0.0, 0.0, 0.0, 0]
                 postfix = {"loss": f"{entry['train_loss']:.4g}"}
                 if "val_loss" in entry:
@@ -362,24 +451,35 @@ def _train(x, y, config: TrainConfig, out_dir, progress: bool, resume: bool, met
             elif step % 100 == 0 and sums[3]:
                 bar.set_postfix({"loss": f"{sums[0] / sums[3]:.4g}"}, refresh=False)
             if out_path is not None and config.checkpoint_every and step % config.checkpoint_every == 0:
-                write_checkpoint(out_path, step, model, optimizer, gen, {**meta, "history": history, "sums": sums})
+                checkpoint()
         if out_path is not None and step != resumed_from:
             if not (config.checkpoint_every and step % config.checkpoint_every == 0):
-                write_checkpoint(out_path, step, model, optimizer, gen, {**meta, "history": history, "sums": sums})
+                checkpoint()
     finally:
         bar.close()
         if writer is not None:
             writer.close()
 
     model.eval()
-    final = _evaluate(model, x_val, y_val, config, weights, device)
+    stopping = None
+    if stopper is not None:
+        if stopper.best is not None:  # the best held-out evaluation's weights
+            model.load_state_dict({k: v.to(device) for k, v in stopper.best.items()}, strict=True)
+        stopping = {k: v for k, v in stopper.record().items() if k != "evaluations_since_best"}
+    ranges = condition_range(y[:n_train])
+    model.condition_range = (np.asarray(ranges["min"]), np.asarray(ranges["max"]))
+    final = _metrics(model, held, fit, config, weights, device)
+    final_train = {k: final.pop(k) for k in list(final) if k.startswith("train_eval_")}
     result = TrainResult(model=model, history=history, final=final, wall_time=time.perf_counter() - t0,
-                         steps_run=step - start_step, resumed_from=resumed_from, config=config, out_dir=out_path)
+                         steps_run=step - start_step, resumed_from=resumed_from, config=config, out_dir=out_path,
+                         early_stopping=stopping, condition_range=ranges, final_train=final_train)
     if out_path is not None:  # the one save of the final model, with everything known about its training
         clean = {k: (v if math.isfinite(v) else None) for k, v in final.items()}
         info = {**(metadata or {}), "train_config": config.record(), "train_data_sha256": data_sha,
-                "train_steps": step, "final": clean,
+                "train_steps": step, "final": clean, "final_train": final_train, "condition_range": ranges,
                 "training": {"wall_time_s": result.wall_time, "steps": config.steps, "steps_run": result.steps_run,
                              "steps_per_second": result.steps_per_second, "final": clean}}
+        if stopping is not None:
+            info["early_stopping"] = stopping
         save_model(model, Path(model_dir) if model_dir is not None else out_path / "model", info)
     return result
