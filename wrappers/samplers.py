@@ -15,7 +15,10 @@ Spec grammar (as ``lsd evaluate --samplers``, ``lsd generate --sampler`` and ``l
   models trained before it stay as they were;
 * ``rl-rollouts:λ`` — the λ-mixture of states from noisy rollouts of an RL policy
   from the start (:class:`~wrappers.rollout_sampler.RolloutSampler`) and uniform
-  samples; needs a ``policy`` and its ``policy_env``.
+  samples; needs a ``policy`` and its ``policy_env``;
+* ``rl-value:λ`` — the λ-mixture of uniform candidates the policy's critic puts on a
+  good start→goal route (:class:`~wrappers.value_sampler.ValueSampler`, a learned
+  informed set) and uniform samples; needs a ``policy`` with a critic and its ``policy_env``.
 
 A spec is parsed once (:meth:`SamplerSpec.parse`) and carried as an object; a pipeline
 asks :meth:`SamplerSpec.require` whether it can serve it before any work, and writes
@@ -241,6 +244,31 @@ register_sampler_kind(SamplerKind("learned", _build_learned, (_LAM, SpecParamete
                                   "the λ-mixture of a trained CVAE's samples and uniform ones"))
 register_sampler_kind(SamplerKind("rl-rollouts", _build_rollouts, (_LAM,), frozenset({"policy", "policy_env"}),
                                   summary="the λ-mixture of an RL policy's noisy rollout states and uniform ones"))
+
+
+def _build_value(spec: SamplerSpec, problem, seed, *, policy, policy_env) -> Sampler:
+    import numpy as np
+
+    from wrappers.value_sampler import ValueSampler
+
+    if getattr(policy, "critic", None) is None:
+        raise InvalidInput("rl", "a policy folder with a critic (rl-value reads it; python -m lsd.rl.critic FOLDER "
+                           "fits one)", f"{getattr(policy, 'env_id', policy)}: no critic")
+    base = policy_env.unwrapped
+    obs = base._observation()
+    rays = None
+    if "rays" in policy.obs_keys:
+        boxes, k = problem.boxes, problem.dim
+        rays = (base.ray_directions, boxes.lo if boxes is not None else np.zeros((0, k)),
+                boxes.hi if boxes is not None else np.zeros((0, k)), problem.space.low, problem.space.high)
+    constants = {k: v for k, v in obs.items() if k not in ("observation", "achieved_goal", "desired_goal", "rays")}
+    values = ValueSampler(problem, policy, constants, rays, rng=seed)
+    return MixtureSampler.with_uniform(values, problem, lam=spec.lam, seed=seed)
+
+
+register_sampler_kind(SamplerKind("rl-value", _build_value, (_LAM,), frozenset({"policy", "policy_env"}),
+                                  summary="the λ-mixture of uniform samples an RL critic puts on a good start→goal "
+                                          "route and uniform ones"))
 
 
 _MODEL_CACHE: dict[tuple, tuple] = {}

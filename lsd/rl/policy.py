@@ -16,7 +16,14 @@ A policy folder holds
   (optional, ``{"goal_frame": bool, "frame_stack": n}``: the observation as
   :func:`lsd.rl.envs.make_rl_env` builds it, rebuilt the same way for rollouts; absent:
   neither), ``max_episode_steps``,
-  ``steps``, ``wall_time_s``, ``versions`` and ``tensors`` (the weights file's sha256).
+  ``steps``, ``wall_time_s``, ``versions`` and ``tensors`` (the weights file's sha256);
+* optionally (``format_version`` 2) ``critic.safetensors`` — a value network of the actor,
+  ``critic.layers.<i>.weight``/``.bias`` and ``critic.head.weight``/``.bias``, on the same
+  input as the actor, described by ``config.json``'s ``critic`` (``file``, ``sha256``,
+  ``net_arch``, ``gamma``, how it was fitted): its output v in [0, 1] is 1 − γ^T for T
+  steps to the goal (1: the actor does not reach it), read as steps by
+  :meth:`Policy.steps_to_goal` (:mod:`lsd.rl.critic` fits one). Folders of format 1 (no
+  critic) load as before.
 
 :func:`load_policy` reads the weights with ``safetensors.numpy`` and rebuilds the
 actor as a small numpy MLP (:class:`Policy`); nothing is unpickled, and a
@@ -53,11 +60,14 @@ from planners.core.files import atomic_write_bytes
 from planners.core.validation import parse_json
 from planners.errors import InvalidInput, MissingDependency, ModelFileError
 
-__all__ = ["CONFIG_FILE", "FORMAT", "POLICY_FILE", "Policy", "load_policy", "save_policy"]
+__all__ = ["CONFIG_FILE", "CRITIC_FILE", "FORMAT", "POLICY_FILE", "Policy", "load_policy", "save_critic", "save_policy"]
 
 FORMAT = "lsd-rl-policy"
-FORMAT_VERSION = 1
+FORMAT_VERSION = 2
+#: the format versions :func:`load_policy` reads (1: no critic)
+READ_VERSIONS = (1, 2)
 POLICY_FILE = "policy.safetensors"
+CRITIC_FILE = "critic.safetensors"
 CONFIG_FILE = "config.json"
 #: suffixes of pickled files (SB3 zips, pickles, torch saves): never loaded as a policy
 PICKLE_SUFFIXES = (".zip", ".pkl", ".pickle", ".pt", ".pth")
@@ -79,9 +89,10 @@ class Policy:
     Args:
         weights: name -> array (see the module docstring).
         config: the policy's ``config.json`` as a dict.
+        critic: the critic's arrays (``critic.*``), or None.
     """
 
-    def __init__(self, weights: dict[str, np.ndarray], config: dict):
+    def __init__(self, weights: dict[str, np.ndarray], config: dict, critic: dict[str, np.ndarray] | None = None):
         self.config = dict(config)
         self.algo = config["algo"]
         self.env_id = config["env_id"]
@@ -117,6 +128,16 @@ class Policy:
         if (self.layers[0][0] if self.layers else self.head[0]).shape[1] != width:
             raise ModelFileError(f"policy: the first layer takes {self.layers[0][0].shape[1]} inputs; "
                                  f"obs_keys give {width}")
+        self.critic = None
+        if critic is not None:
+            spec = config.get("critic") or {}
+            layers = [(np.asarray(critic[f"critic.layers.{i}.weight"], np.float64),
+                       np.asarray(critic[f"critic.layers.{i}.bias"], np.float64)) for i in range(len(spec["net_arch"]))]
+            head = (np.asarray(critic["critic.head.weight"], np.float64), np.asarray(critic["critic.head.bias"], np.float64))
+            if (layers[0][0] if layers else head[0]).shape[1] != width or head[0].shape[0] != 1:
+                raise ModelFileError(f"policy: the critic takes {(layers[0][0] if layers else head[0]).shape[1]} "
+                                     f"inputs and gives {head[0].shape[0]}; expected {width} and 1")
+            self.critic = (layers, head, float(spec["gamma"]))
 
     def make_env(self, env_id: str | None = None):
         """The env this actor reads (its env options, entries and observation wrappers) for ``env_id``
@@ -150,6 +171,28 @@ class Policy:
         if self.output == "tanh":
             return self.low + 0.5 * (np.tanh(mean) + 1.0) * (self.high - self.low)
         return np.clip(mean, self.low, self.high)
+
+    def value_batch(self, obs: dict) -> np.ndarray:
+        """The critic's v (n,) in [0, 1] (1 − γ^T for T steps to the goal) for a batch of observations.
+
+        Raises:
+            InvalidInput: a policy without a critic.
+        """
+        if self.critic is None:
+            raise InvalidInput("policy", f"a policy with a critic ({CRITIC_FILE}; lsd.rl.critic fits one)",
+                               f"{self.env_id} {self.label} without one")
+        layers, head, _ = self.critic
+        x = self.features(obs)
+        for w, b in layers:
+            x = np.maximum(x @ w.T + b, 0.0)
+        return np.clip(1.0 / (1.0 + np.exp(-(x @ head[0].T + head[1])[:, 0])), 0.0, 1.0)
+
+    def steps_to_goal(self, obs: dict) -> np.ndarray:
+        """The critic's estimate (n,) of the steps the actor takes to the goal (inf where v rounds to 1)."""
+        v = self.value_batch(obs)
+        gamma = self.critic[2]
+        with np.errstate(divide="ignore"):
+            return np.where(v < 1.0 - 1e-9, np.log1p(-np.minimum(v, 1.0 - 1e-9)) / math.log(gamma), np.inf)
 
     def start(self, env, seed: int = 0) -> None:
         """Nothing to prepare before a rollout (the actor is a fixed function); controllers plan here."""
@@ -187,9 +230,9 @@ def load_policy(path) -> Policy:
         raise ModelFileError(f"{config_path}: not a readable JSON file ({err})") from None
     if not isinstance(config, dict) or config.get("format") != FORMAT:
         raise ModelFileError(f"{config_path}: not an lsd RL policy (format {FORMAT!r} expected)")
-    if config.get("format_version") != FORMAT_VERSION:
+    if config.get("format_version") not in READ_VERSIONS:
         raise ModelFileError(f"{config_path}: format_version {config.get('format_version')!r}; "
-                             f"this version reads {FORMAT_VERSION}")
+                             f"this version reads {list(READ_VERSIONS)}")
     missing = [k for k in _REQUIRED if k not in config]
     if missing:
         raise ModelFileError(f"{config_path}: missing {missing}")
@@ -202,10 +245,23 @@ def load_policy(path) -> Policy:
         weights = st_numpy.load(data)
     except Exception as err:  # noqa: BLE001 - safetensors raises several types on a damaged file
         raise ModelFileError(f"{weights_path}: not a safetensors file ({type(err).__name__})") from None
+    critic = None
+    spec = config.get("critic")
+    if spec is not None:
+        critic_path = folder / CRITIC_FILE
+        if not isinstance(spec, dict) or not critic_path.is_file():
+            raise ModelFileError(f"{config_path}: names a critic, but {critic_path} is missing")
+        critic_data = critic_path.read_bytes()
+        if hashlib.sha256(critic_data).hexdigest() != spec.get("sha256"):
+            raise ModelFileError(f"{critic_path}: its sha256 is not the one {CONFIG_FILE} records")
+        try:
+            critic = st_numpy.load(critic_data)
+        except Exception as err:  # noqa: BLE001 - safetensors raises several types on a damaged file
+            raise ModelFileError(f"{critic_path}: not a safetensors file ({type(err).__name__})") from None
     try:
-        return Policy(weights, config)
+        return Policy(weights, config, critic)
     except KeyError as err:
-        raise ModelFileError(f"{weights_path}: missing tensor {err.args[0]!r}") from None
+        raise ModelFileError(f"{weights_path}: missing tensor or critic entry {err.args[0]!r}") from None
 
 
 def _finite_or_null(value):
@@ -239,4 +295,24 @@ def save_policy(folder, weights: dict[str, np.ndarray], config: dict) -> Path:
     Policy(st_numpy.load(data), full)  # what is written must load
     atomic_write_bytes(folder / POLICY_FILE, data)
     atomic_write_bytes(folder / CONFIG_FILE, (json.dumps(full, indent=2, sort_keys=True, allow_nan=False) + "\n").encode())
+    return folder
+
+
+def save_critic(folder, critic: dict[str, np.ndarray], spec: dict) -> Path:
+    """Add a critic to the policy in ``folder``: write ``critic.safetensors`` and record it (``spec`` plus its
+    sha256) as ``config.json``'s ``critic``, with ``format_version`` 2; the actor's files are kept.
+
+    Raises:
+        ModelFileError: ``folder`` holds no loadable policy, or the critic does not fit its actor.
+    """
+    folder = Path(folder)
+    load_policy(folder)
+    st_numpy = _safetensors_numpy()
+    data = st_numpy.save({k: np.ascontiguousarray(v, dtype=np.float32) for k, v in sorted(critic.items())})
+    config = json.loads((folder / CONFIG_FILE).read_text(encoding="utf-8"))
+    config = {**config, "format_version": FORMAT_VERSION,
+              "critic": {**_finite_or_null(spec), "file": CRITIC_FILE, "sha256": hashlib.sha256(data).hexdigest()}}
+    Policy(st_numpy.load((folder / POLICY_FILE).read_bytes()), config, st_numpy.load(data))  # it must load
+    atomic_write_bytes(folder / CRITIC_FILE, data)
+    atomic_write_bytes(folder / CONFIG_FILE, (json.dumps(config, indent=2, sort_keys=True, allow_nan=False) + "\n").encode())
     return folder
