@@ -36,10 +36,11 @@ def test_planner_on_an_unpickled_problem_gives_the_same_result(name):
 
 @pytest.mark.parametrize("name", sorted(PLANNERS))
 def test_planners_and_samplers_pickle_after_a_solve(name):
-    problem = one_box()
+    problem = ten_boxes()  # not one box: the bridge test finds almost nothing there, and draws for seconds
     sampler = MixtureSampler.with_uniform(HybridSampler(problem, rng=0), problem, lam=0.5, seed=2)
     planner = PLANNERS[name](problem, sampler, seed=3)
     result = planner.solve(n_samples=200)
+    assert result.success  # the copy must reproduce a path's cost, not inf
     copy = pickle.loads(pickle.dumps(planner))
     assert copy.solve(n_samples=200).cost == result.cost
     assert isinstance(pickle.loads(pickle.dumps(UniformSampler(problem, rng=0))), UniformSampler)
