@@ -69,18 +69,19 @@ def test_a_regular_install_ships_the_models_and_runs_the_demo(tmp_path):
         return subprocess.run([sys.executable, "-S", *args], capture_output=True, text=True, timeout=600,
                               cwd=elsewhere, env=env)
 
-    where = python("-c", "import lsd, planners; print(lsd.__file__); print(planners.__file__)")
-    assert where.returncode == 0, where.stderr
-    assert all(line.startswith(str(site)) for line in where.stdout.split()), where.stdout
-    # one version: the installed distribution's metadata, as lsd --version and each package's __version__
+    # where each package comes from, and one version: the installed distribution's metadata, as each
+    # package's __version__ and lsd --version
+    packages = python("-c", "import importlib.metadata as m, lsd, lsd_envs, planners, wrappers; "
+                            "print(*(p.__file__ for p in (lsd, lsd_envs, planners, wrappers)), sep='\\n'); "
+                            f"print(m.version({DIST!r}), lsd.__version__, lsd_envs.__version__, planners.__version__, "
+                            "wrappers.__version__)")
+    assert packages.returncode == 0, packages.stderr
+    *where, versions = packages.stdout.splitlines()
+    assert len(where) == 4 and all(line.startswith(str(site)) for line in where), packages.stdout
+    assert versions.split() == [VERSION] * 5
     version = python("-m", "lsd", "--version")
     assert version.returncode == 0, version.stderr
     assert version.stdout == f"lsd {VERSION}\n"
-    metadata = python("-c", "import importlib.metadata as m, lsd, lsd_envs, planners, wrappers; "
-                            f"print(m.version({DIST!r}), lsd.__version__, lsd_envs.__version__, planners.__version__, "
-                            "wrappers.__version__)")
-    assert metadata.returncode == 0, metadata.stderr
-    assert metadata.stdout.split() == [VERSION] * 5
     demo = python("-m", "lsd", "demo", "--out", "demo", "--problems", "1", "--samples", "50", "--workers", "1",
                   "--quiet")
     assert demo.returncode == 0, demo.stderr
