@@ -15,7 +15,7 @@ from pathlib import Path
 
 from planners.errors import InvalidInput, ModelFileError
 
-__all__ = ["EXPERIMENT_MODELS", "MODELS", "SHIPPED", "shipped_models_dir", "shipped_model_dir"]
+__all__ = ["EXPERIMENT_MODELS", "MODELS", "REFUSED_ON", "SHIPPED", "shipped_models_dir", "shipped_model_dir"]
 
 #: shipped model folder name -> the env id it was trained for
 SHIPPED = {"geometric2d": "lsd/Geometric2D-v0", "narrow_passage": "lsd/NarrowPassage-v0",
@@ -29,6 +29,11 @@ EXPERIMENT_MODELS = {"narrow_passage_single": "lsd/NarrowPassage-v0", "narrow_pa
 
 #: every shipped model: name -> env id
 MODELS = {**SHIPPED, **EXPERIMENT_MODELS}
+
+#: shipped models known not to sample for an env version's problems: version -> name -> why (``lsd experiment
+#: list`` says so; the refusal itself is the check when an experiment runs, :func:`wrappers.samplers.check_model_dir`)
+REFUSED_ON = {"v1": {name: "takes 157 conditioning values, lsd/MultiRobot3-v1 gives 141 (MultiRobot3-v1 models are "
+                           "issue #24's work)" for name in ("multirobot3", *(f"multirobot3_round{i}" for i in (1, 2, 3)))}}
 
 
 def shipped_models_dir() -> Path:

@@ -11,6 +11,7 @@ import argparse
 
 from lsd.experiments import EXPERIMENTS, run_experiment, write_index
 from lsd.experiments.base import ENV_VERSIONS, VERDICTS, for_version, unregistered_envs
+from lsd.shipped import REFUSED_ON
 from planners.errors import InvalidInput
 
 
@@ -44,8 +45,13 @@ def _list() -> None:
     for name, experiment in EXPERIMENTS.items():
         print(f"{name:<{width}}  {experiment.figure}: {experiment.summary}")
         for version in ENV_VERSIONS[1:]:
-            missing = unregistered_envs(for_version(experiment, version))
+            versioned = for_version(experiment, version)
+            missing = unregistered_envs(versioned)
+            refused = {run.model: REFUSED_ON.get(version, {})[run.model] for run in versioned.runs
+                       if run.model in REFUSED_ON.get(version, {})}
             state = f"not yet: {', '.join(missing)} not registered" if missing else "ids registered (models checked when run)"
+            if refused and not missing:
+                state = "not yet: models refused: " + "; ".join(f"{m} {why}" for m, why in refused.items())
             print(f"{'':<{width}}  --env-version {version}: {state}")
 
 

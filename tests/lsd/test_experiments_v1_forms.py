@@ -4,9 +4,11 @@ refusals (issue #23)."""
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
+from lsd.cli import main
 from lsd.experiments import EXPERIMENTS, Experiment, Run
-from lsd.experiments.base import for_version
+from lsd.experiments.base import EVALUATION_SEED, for_version, versioned_env
 from lsd.experiments.maze import (
     BUDGETS,
     LEARNED,
@@ -19,6 +21,9 @@ from lsd.experiments.maze import (
     grids,
     run_name,
 )
+from lsd.shipped import MODELS, REFUSED_ON, shipped_model_dir
+from planners.errors import ModelFileError
+from wrappers.samplers import check_model_dir
 
 
 def test_budgets_by_version_replace_the_budgets_on_that_version_only():
@@ -80,3 +85,20 @@ def test_the_v1_experiments_keep_their_v0_definitions():
         v0, v1 = EXPERIMENTS[name], for_version(EXPERIMENTS[name], "v1")
         assert [r.budgets for r in v1.runs] == [r.budgets for r in v0.runs]
         assert all(r.env_id.endswith("-v1") for r in v1.runs) and all(r.env_id.endswith("-v0") for r in v0.runs)
+
+
+def test_the_models_declared_refused_on_v1_are_refused_and_the_list_and_the_run_say_why(tmp_path, capsys):
+    for version, models in REFUSED_ON.items():
+        for name in models:
+            with pytest.raises(ModelFileError, match="157 values; lsd/MultiRobot3-v1 gives 141"):
+                check_model_dir(shipped_model_dir(name), versioned_env(MODELS[name], version), seed=EVALUATION_SEED)
+    assert main(["experiment", "list"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    after = lines[[i for i, line in enumerate(lines) if line.startswith("iterative-retraining")][0] + 1]
+    assert "--env-version v1: not yet: models refused: multirobot3 takes 157 conditioning values" in after
+    assert "issue #24" in after
+    assert main(["experiment", "iterative-retraining", "--env-version", "v1", "--out", str(tmp_path / "o"),
+                 "--quick", "--quiet"]) == 2
+    err = capsys.readouterr().err
+    assert "--env-version: expected models that can sample for the v1 envs" in err and "157 values" in err
+    assert not (tmp_path / "o" / "results.csv").exists()
