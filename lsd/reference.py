@@ -70,7 +70,7 @@ from planners.registry import PLANNERS, check_planner_options, planner_class
 from wrappers.samplers import SamplerSpec, cached_model, check_model_dir, set_decoder_threads
 
 __all__ = ["FORMAT", "ReferenceConfig", "load_reference", "problem_sha256", "read_reference", "reference_problem",
-           "reference_digest", "reference_run_seed", "run_reference"]
+           "reference_digest", "reference_run_seed", "reference_summary", "run_reference"]
 
 FORMAT = "lsd-reference"
 FORMAT_VERSION = 1
@@ -389,3 +389,35 @@ def load_reference(path, env_id: str, seeds, *, env_kwargs: dict | None = None, 
 def reference_digest(path) -> str:
     """The sha256 of a reference file (what an evaluation records)."""
     return sha256_file(Path(path))
+
+
+def reference_summary(path, field: str = "reference") -> str:
+    """One line of Markdown on how a reference file was made: its name and hash, the problems, the methods
+    (with the planner, N_ref, R and samplers of the reference runs), the unsolved count and its command.
+
+    Example:
+        >>> import tempfile, os
+        >>> from lsd.reference import ReferenceConfig, reference_summary, run_reference
+        >>> with tempfile.TemporaryDirectory() as d:
+        ...     path = os.path.join(d, "Geometric2D-v1.json")
+        ...     _ = run_reference(ReferenceConfig("lsd/Geometric2D-v1", problems=2, out=path), progress=False)
+        ...     line = reference_summary(path)
+        >>> line.split("…): ")[1]  # after the name and the file's sha256
+        'lsd/Geometric2D-v1 seeds 0–1: exact-visibility 2; unsolved 0'
+    """
+    doc = read_reference(path, field)
+    entries, settings = doc["entries"], doc.get("settings", {})
+    methods = {m: sum(e.get("method") == m for e in entries) for m in dict.fromkeys(e.get("method") for e in entries)}
+    parts = []
+    for method, count in methods.items():
+        if method == "best-of-runs":
+            parts.append(f"best-of-runs {count} ({str(settings.get('planner', '?')).upper()}*, N_ref = "
+                         f"{settings.get('samples')}, R = {settings.get('runs')}, samplers "
+                         f"{', '.join(settings.get('samplers') or [])})")
+        else:
+            parts.append(f"{method} {count}")
+    seeds = [e["seed"] for e in entries]
+    unsolved = sum(e["reference_cost"] is None for e in entries)
+    command = f" — `{doc['command']}`" if doc.get("command") else ""
+    return (f"`{Path(path).name}` (sha256 {reference_digest(path)[:16]}…): {doc['env_id']} seeds "
+            f"{min(seeds)}–{max(seeds)}: {'; '.join(parts)}; unsolved {unsolved}{command}")

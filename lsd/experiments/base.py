@@ -62,7 +62,7 @@ from lsd.experiments.rl_arm import check_rl_arm, rl_arm_rows, rl_policy_name, rl
 from lsd.measures import RESAMPLES, SEED, Estimate, Evaluation, Quality
 from lsd.outputs import check_output_dir
 from lsd.plots import plot_convergence
-from lsd.reference import load_reference, reference_digest
+from lsd.reference import load_reference, reference_digest, reference_summary
 from lsd.results import COLUMNS, add_normalized_cost, read_results
 from lsd.shipped import MODELS, shipped_model_dir
 from lsd_envs.nontrivial import direct_connection_free
@@ -98,6 +98,7 @@ class Run:
         quick_problems: problems of the quick form.
         budgets_by_version: budgets of the full run on other env versions (:func:`for_version`), where they
             differ from ``budgets``.
+        problems_by_version: problems of the full run on other env versions, where they differ from ``problems``.
     """
 
     name: str
@@ -110,6 +111,7 @@ class Run:
     quick_budgets: tuple[int, ...] = (50, 200)
     quick_problems: int = 2
     budgets_by_version: dict[str, tuple[int, ...]] = field(default_factory=dict)
+    problems_by_version: dict[str, int] = field(default_factory=dict)
 
     def config(self, out: Path, quick: bool, workers: int, references: Path | None = None) -> EvalConfig:
         model = None if self.model is None else str(shipped_model_dir(self.model))
@@ -217,7 +219,8 @@ def for_version(experiment: Experiment, version: str) -> Experiment:
     if version == experiment.env_version:
         return experiment
     runs = tuple(replace(run, env_id=versioned_env(run.env_id, version), model=versioned_model(run.model, version),
-                         budgets=run.budgets_by_version.get(version, run.budgets))
+                         budgets=run.budgets_by_version.get(version, run.budgets),
+                         problems=run.problems_by_version.get(version, run.problems))
                  for run in experiment.runs)
     figures = experiment.figures
     if figures is not None:
@@ -545,6 +548,8 @@ def _write_claims(experiment: Experiment, out: Path, commands, quick: bool, rows
             text += "- The RL rows were added to this folder's results.csv by the `rl` command above (the planner rows as run).\n"
         text += (f"- The claims were measured again from this folder's results.csv (`lsd experiment {experiment.name} "
                  f"--claims-only{version}`); the figures are those of the run.\n")
+        for env_id in dict.fromkeys(run.env_id for run in experiment.runs) if references is not None else ():
+            text += f"- Reference costs of {env_id}: {reference_summary(reference_file(references, env_id))}\n"
     (out / "claims.md").write_text(text)
     return {"rows": rows_by_run, "claims": [(c.text, fig, ok) for c, fig, ok in claims], "figures": figures}
 

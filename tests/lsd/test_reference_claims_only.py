@@ -11,7 +11,7 @@ import math
 import pytest
 
 from lsd.experiments.base import EVALUATION_SEED, Experiment, Run, reference_kind, run_experiment
-from lsd.reference import ReferenceConfig, load_reference, reference_digest, run_reference
+from lsd.reference import ReferenceConfig, load_reference, reference_digest, reference_summary, run_reference
 from planners.errors import InvalidInput
 
 ENV = "lsd/Geometric2D-v1"
@@ -80,6 +80,8 @@ def test_claims_only_renormalizes_by_the_reference_and_rewrites_two_columns(best
                 assert math.isclose(r["normalized_cost"], r["cost"] / reference[r["seed"]])
     claims = (out / "claims.md").read_text()
     assert "Reference costs: every run is normalized by its env's independent reference file" in claims
+    assert (f"- Reference costs of {ENV}: `Geometric2D-v1.json` (sha256 {reference_digest(path)[:16]}…): {ENV} "
+            f"seeds {EVALUATION_SEED}–{EVALUATION_SEED + 1}: exact-visibility 2; unsolved 0\n") in claims
     assert f"--references {refs}" in claims and "--reference " in claims
 
 
@@ -101,3 +103,17 @@ def test_claims_only_refuses_a_reference_of_other_problems_and_keeps_results(bes
     with pytest.raises(InvalidInput, match="other problems for 1 of 2 seeds"):
         run_experiment(EXPERIMENT, out, quick=True, progress=False, claims_only=True, references=tampered)
     assert (out / "results.csv").read_bytes() == before
+
+
+def test_the_summary_of_reference_runs_names_planner_budget_runs_samplers_and_command(tmp_path):
+    path = tmp_path / "Geometric2D-v1.json"
+    run_reference(ReferenceConfig(ENV, problems=2, out=str(path), samples=200, runs=2, exact=False,
+                                  command="lsd reference --env lsd/Geometric2D-v1 ..."), progress=False)
+    doc = json.loads(path.read_text())
+    unsolved = sum(e["reference_cost"] is None for e in doc["entries"])
+    assert reference_summary(path) == (
+        f"`Geometric2D-v1.json` (sha256 {reference_digest(path)[:16]}…): {ENV} seeds 0–1: best-of-runs 2 "
+        f"(FMT*, N_ref = 200, R = 2, samplers uniform); unsolved {unsolved} — `lsd reference --env lsd/Geometric2D-v1 ...`")
+    with pytest.raises(InvalidInput, match="a reference file of lsd reference"):
+        (tmp_path / "bad.json").write_text("{}")
+        reference_summary(tmp_path / "bad.json", field="references")
