@@ -71,9 +71,11 @@ def test_direct_line_collides_at_ten_times_finer_resolution(problems):
         step = spec.resolution / 10  # no link point moves farther between two checked configurations
         n = int(np.ceil(chain.displacement_bound((b - a)[None])[0] / step)) + 1
         q = a + np.linspace(0.0, 1.0, n)[:, None] * (b - a)
-        ok = chain_validity_numpy(chain, q, spec.link_radius, spec.workspace[0], spec.workspace[1],
-                                  spec.boxes[:, 0], spec.boxes[:, 1])
-        assert ok[0] and not ok.all(), "the straight joint-space line from start to goal must collide"
+        world = (spec.link_radius, spec.workspace[0], spec.workspace[1], spec.boxes[:, 0], spec.boxes[:, 1])
+        # checked from the start on, 256 configurations at a time: all() stops at the first collision
+        free = (chain_validity_numpy(chain, q[i:i + 256], *world) for i in range(0, n, 256))
+        assert chain_validity_numpy(chain, q[:1], *world)[0] and not all(ok.all() for ok in free), (
+            "the straight joint-space line from start to goal must collide")
         assert np.linalg.norm(b - a) > spec.goal_radius
 
 
