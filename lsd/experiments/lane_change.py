@@ -38,6 +38,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
 from lsd.drivers import demonstrations, drive, lane_change_world
@@ -375,8 +376,8 @@ def fig16(study: SampleStudy, path: Path) -> Path:
         if len(t):
             ax.scatter(np.r_[t[:, 0], t[:, 2]], np.r_[t[:, 1], t[:, 3]], s=0.6, c="k", alpha=0.4, linewidths=0)
         pts = s[sel][:300]
-        for a, b in zip(pts[:, [0, 1]], pts[:, [2, 3]]):
-            ax.plot([a[0], b[0]], [a[1], b[1]], color="0.6", lw=0.4, alpha=0.6)
+        ax.add_collection(LineCollection(np.stack([pts[:, [0, 1]], pts[:, [2, 3]]], axis=1), colors="0.6",
+                                         linewidths=0.4, alpha=0.6))
         for c in range(2):
             ax.scatter(pts[:, 2 * c], pts[:, 2 * c + 1], s=5, color=COLORS[c], linewidths=0)
         ax.set_title(f"{label}: {sel.sum()} of {len(s)} learned samples ({min(sel.sum(), 300)} drawn); training "
