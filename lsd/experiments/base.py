@@ -98,6 +98,7 @@ class Run:
         quick_problems: problems of the quick form.
         budgets_by_version: budgets of the full run on other env versions (:func:`for_version`), where they
             differ from ``budgets``.
+        problems_by_version: problems of the full run on other env versions, where they differ from ``problems``.
     """
 
     name: str
@@ -110,6 +111,7 @@ class Run:
     quick_budgets: tuple[int, ...] = (50, 200)
     quick_problems: int = 2
     budgets_by_version: dict[str, tuple[int, ...]] = field(default_factory=dict)
+    problems_by_version: dict[str, int] = field(default_factory=dict)
 
     def config(self, out: Path, quick: bool, workers: int, references: Path | None = None) -> EvalConfig:
         model = None if self.model is None else str(shipped_model_dir(self.model))
@@ -217,7 +219,8 @@ def for_version(experiment: Experiment, version: str) -> Experiment:
     if version == experiment.env_version:
         return experiment
     runs = tuple(replace(run, env_id=versioned_env(run.env_id, version), model=versioned_model(run.model, version),
-                         budgets=run.budgets_by_version.get(version, run.budgets))
+                         budgets=run.budgets_by_version.get(version, run.budgets),
+                         problems=run.problems_by_version.get(version, run.problems))
                  for run in experiment.runs)
     figures = experiment.figures
     if figures is not None:

@@ -14,7 +14,8 @@ convergence figures: each run has a few budgets). Success is read at N = 100 and
 (:data:`SUCCESS_NS`: at 500, uniform already solves almost every v0 maze), and ``claims.md`` gives
 the tables of :mod:`lsd.measures`: solved at each of those budgets, within 5% of the reference at 4000
 and the paired cost against uniform at 4000, with 95% bootstrap intervals. On v1 (the ``-v1`` mazes, whose
-queries need the maze) the runs stop at :data:`V1_BUDGETS` and cost is read at N = 500.
+queries need the maze) the runs stop at :data:`V1_BUDGETS`, cost is read at N = 500, and each run has
+:data:`V1_PROBLEMS` held-out problems.
 
 Example:
     >>> from lsd.experiments.maze import MAZE_GENERALIZATION, run_name
@@ -53,6 +54,8 @@ QUICK_BUDGETS = (100, 200)
 #: the budgets on v1 (``--env-version v1``): success at each, cost at the largest (N = 4000, or 1000, on 1500 runs
 #: of 100 problems did not fit a shared machine's budget)
 V1_BUDGETS = SUCCESS_NS
+#: held-out problems per run on v1 (100 did not fit either)
+V1_PROBLEMS = 50
 #: "nearly the best": within this many points of success rate, and a paired cost at most this against every other
 #: model
 NEAR_SUCCESS, NEAR_COST = 0.03, 1.02
@@ -66,10 +69,9 @@ def run_name(test: str, train: str) -> str:
 def _runs() -> tuple[Run, ...]:
     runs = []
     for test, env_id in TEST.items():
-        runs.append(Run(run_name(test, UNIFORM), env_id, (UNIFORM,), BUDGETS, "fmt", quick_budgets=QUICK_BUDGETS,
-                        budgets_by_version={"v1": V1_BUDGETS}))
-        runs += [Run(run_name(test, train), env_id, (LEARNED,), BUDGETS, "fmt", model, quick_budgets=QUICK_BUDGETS,
-                     budgets_by_version={"v1": V1_BUDGETS})
+        v1 = {"budgets_by_version": {"v1": V1_BUDGETS}, "problems_by_version": {"v1": V1_PROBLEMS}}
+        runs.append(Run(run_name(test, UNIFORM), env_id, (UNIFORM,), BUDGETS, "fmt", quick_budgets=QUICK_BUDGETS, **v1))
+        runs += [Run(run_name(test, train), env_id, (LEARNED,), BUDGETS, "fmt", model, quick_budgets=QUICK_BUDGETS, **v1)
                  for train, (model, _) in TRAIN.items()]
     return tuple(runs)
 
@@ -271,7 +273,8 @@ MAZE_GENERALIZATION = Experiment(
            "Each model was trained on 600 problems (seeds 0–599 of its own env; mixed: lsd/MazeMixed-v0), "
            "demonstrations the best of 2 uniform FMT\\* runs at N = 1000: scripts/make_mazes.sh.",
            "On v1 (`--env-version v1`, the v0 models: the mazes' conditioning is the same) the runs stop at N = 500 "
-           "(budgets 100, 200, 500): N = 4000 takes about 6 s a plan (2.5 CPU-hours for the 1500 plans) and even "
-           "N = 1000 did not fit a machine shared by eight; within 5% and the paired costs are read at N = 500 "
-           "instead of 4000, an early reading of cost."),
+           "(budgets 100, 200, 500) and have 50 held-out problems each (seeds 100000–100049): N = 4000 takes about "
+           "6 s a plan (2.5 CPU-hours for 1500 plans), and even N = 1000 or 100 problems did not fit a machine "
+           "shared by eight; within 5% and the paired costs are read at N = 500 instead of 4000, an early reading "
+           "of cost, and the intervals are wider than with 100 problems."),
 )

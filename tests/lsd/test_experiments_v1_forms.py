@@ -3,6 +3,8 @@ refusals (issue #23)."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -18,6 +20,7 @@ from lsd.experiments.maze import (
     TRAIN,
     UNIFORM,
     V1_BUDGETS,
+    V1_PROBLEMS,
     grids,
     run_name,
 )
@@ -26,11 +29,14 @@ from planners.errors import ModelFileError
 from wrappers.samplers import check_model_dir
 
 
-def test_budgets_by_version_replace_the_budgets_on_that_version_only():
-    run = Run("a", "lsd/Geometric2D-v0", ("uniform",), (50, 4000), budgets_by_version={"v1": (50, 1000)})
+def test_budgets_and_problems_by_version_replace_them_on_that_version_only():
+    run = Run("a", "lsd/Geometric2D-v0", ("uniform",), (50, 4000), budgets_by_version={"v1": (50, 1000)},
+              problems_by_version={"v1": 30})
     experiment = Experiment("t", "Fig. 0", "test", (run, Run("b", "lsd/Geometric2D-v0", ("uniform",), (50, 4000))))
     v1 = for_version(experiment, "v1")
-    assert [r.budgets for r in v1.runs] == [(50, 1000), (50, 4000)]
+    assert [r.budgets for r in v1.runs] == [(50, 1000), (50, 4000)] and [r.problems for r in v1.runs] == [30, 100]
+    assert v1.runs[0].config(Path("out"), quick=False, workers=1).problems == 30
+    assert v1.runs[0].config(Path("out"), quick=True, workers=1).problems == run.quick_problems
     assert [r.env_id for r in v1.runs] == ["lsd/Geometric2D-v1"] * 2
     assert [r.budgets for r in for_version(experiment, "v0").runs] == [(50, 4000), (50, 4000)]
 
@@ -39,6 +45,7 @@ def test_the_maze_experiment_stops_at_500_on_v1_and_keeps_4000_on_v0():
     assert V1_BUDGETS == (100, 200, 500) and BUDGETS == (100, 200, 500, 4000)
     v1 = for_version(MAZE_GENERALIZATION, "v1")
     assert {r.budgets for r in v1.runs} == {V1_BUDGETS} and {r.budgets for r in MAZE_GENERALIZATION.runs} == {BUDGETS}
+    assert {r.problems for r in v1.runs} == {V1_PROBLEMS} and {r.problems for r in MAZE_GENERALIZATION.runs} == {100}
     assert {r.env_id for r in v1.runs} == {e.replace("-v0", "-v1") for e in TEST.values()}
     assert {r.model for r in v1.runs} == {model for model, _ in TRAIN.values()} | {None}  # the v0 maze models
 
