@@ -11,7 +11,8 @@ with uniform samples"); here every sentence of it is a claim with a measure:
   on the road, lateral acceleration in the limit) and free of car–car overlap; among rows where neither car
   moves laterally (``|ẏ| < 0.3`` m/s), the share of cars within 0.5 m of a lane centre; the mean ``ẋ``; the
   share of samples with red ahead (``x_r > x_b``) against the share of the rollouts' recorded states.
-* **Planning** (the run ``fmt``: ``lsd evaluate`` with FMT*, uniform and ``learned:0.5``): uniform's success
+* **Planning** (the runs ``uniform`` and ``learned``: ``lsd evaluate`` with FMT* on the same held-out problems,
+  one cost group): uniform's success
   at every N <= 2000, learned's at N = 1000, the planned cost over the drivers' cost (their jerk integrated
   under the same ``J``) on the problems both solve, the median planning time at N = 1000.
 
@@ -42,8 +43,8 @@ from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
 from lsd.drivers import demonstrations, drive, lane_change_world
-from lsd.experiments.base import EVALUATION_SEED, Claim, Experiment, Run, evaluation, median_time
-from lsd.measures import RESAMPLES, SEED, Estimate, at_least, at_most
+from lsd.experiments.base import EVALUATION_SEED, Claim, Experiment, Run, median_time, reference_kind
+from lsd.measures import RESAMPLES, SEED, Estimate, Evaluation, at_least, at_most
 from lsd.shipped import shipped_model_dir
 from lsd_envs.registration import make_env
 from lsd_envs.worlds.lane_change import LANE_WIDTH, LANES, ROAD_LENGTH, LaneChangeValidity, lane_centers
@@ -55,6 +56,8 @@ __all__ = ["LANE_CHANGE", "LC_BUDGETS", "SampleStudy", "StudySize", "lane_offset
 ENV_ID = "lsd/LaneChange-v0"
 MODEL = "lane_change"
 LC_BUDGETS = (100, 200, 500, 1000, 2000)
+#: held-out problems of the planning runs (sized to a shared 2-core machine: benchmarks/RESULTS.md section 21)
+PROBLEMS = 40
 #: the first candidate of the fixed start of Fig. 16 and of the drivers' rollouts (:func:`fixed_start`)
 FIXED_SEED = EVALUATION_SEED
 #: the episode seeds of the pilot rollouts that pick the fixed start (apart from the rollouts measured: 0, 1, …)
@@ -209,7 +212,15 @@ def _study(quick: bool) -> SampleStudy:
 
 def _is_quick(rows_by_run) -> bool:
     """Whether the rows are those of the quick form (its budgets)."""
-    return max(r["n_samples"] for r in rows_by_run["fmt"]) <= max(LANE_CHANGE.runs[0].quick_budgets)
+    return max(r["n_samples"] for rows in rows_by_run.values() for r in rows) <= max(LANE_CHANGE.runs[0].quick_budgets)
+
+
+def _evaluation(rows_by_run) -> Evaluation:
+    """Both runs on their (the same) problems: series ``uniform`` (run ``uniform``) and ``learned:0.5`` (run
+    ``learned``)."""
+    rows = [r for run in ("uniform", "learned") for r in rows_by_run[run]]
+    return Evaluation(rows_by_run, {"uniform": ("uniform", "uniform"), "learned:0.5": ("learned", "learned:0.5")},
+                      reference=reference_kind(rows))
 
 
 def _bootstrap(values_by_group: list[np.ndarray]) -> Estimate:
@@ -306,7 +317,7 @@ def _red_leads(rows_by_run) -> tuple[str, bool | None]:
 # ------------------------------------------------------------------ claims on planning
 def _uniform_fails(rows_by_run) -> tuple[str, bool | None]:
     """Uniform FMT* solves at most 5% of the problems at every N <= 2000."""
-    ev = evaluation(rows_by_run, ["fmt"])
+    ev = _evaluation(rows_by_run)
     ns = [int(n) for n in ev.budgets["uniform"] if n <= 2000]
     solved = {n: ev.solved("uniform", n) for n in ns}
     text = ", ".join(f"N = {n}: {e.text(percent=True)}" for n, e in solved.items())
@@ -315,7 +326,7 @@ def _uniform_fails(rows_by_run) -> tuple[str, bool | None]:
 
 def _learned_succeeds(rows_by_run) -> tuple[str, bool | None]:
     """Learned:0.5 FMT* solves at least 80% at N = 1000 (not testable without N = 1000)."""
-    ev = evaluation(rows_by_run, ["fmt"])
+    ev = _evaluation(rows_by_run)
     text = ", ".join(f"N = {int(n)}: {ev.solved('learned:0.5', int(n)).text(percent=True)}"
                      for n in ev.budgets["learned:0.5"])
     if not ev.has("learned:0.5", PLAN_N):
@@ -327,7 +338,7 @@ def _below_demonstrations(rows_by_run) -> tuple[str, bool | None]:
     """Planned cost (learned:0.5 at the largest N) over the drivers' cost on the same problem below 1: geometric
     mean over the problems both solve, interval over them."""
     st = _study(_is_quick(rows_by_run))
-    rows = rows_by_run["fmt"]
+    rows = rows_by_run["learned"]
     top = max(r["n_samples"] for r in rows)
     ratios = [math.log(r["cost"] / st.demo_costs[int(r["seed"])]) for r in rows
               if r["sampler"] == "learned:0.5" and r["n_samples"] == top and r["success"]
@@ -345,11 +356,11 @@ def _below_demonstrations(rows_by_run) -> tuple[str, bool | None]:
 
 def _fast(rows_by_run) -> tuple[str, bool | None]:
     """Median FMT* time of learned:0.5 at N = 1000 at most 2 s (not testable without N = 1000)."""
-    rows = rows_by_run["fmt"]
+    rows = rows_by_run["learned"]
     if not any(r["n_samples"] == PLAN_N for r in rows):
         top = max(r["n_samples"] for r in rows)
         return f"no run at N = {PLAN_N} (median learned:0.5 at N = {top}: {median_time(rows, 'learned:0.5', top):.2f} s)", None
-    lt, ut = median_time(rows, "learned:0.5", PLAN_N), median_time(rows, "uniform", PLAN_N)
+    lt, ut = median_time(rows, "learned:0.5", PLAN_N), median_time(rows_by_run["uniform"], "uniform", PLAN_N)
     return (f"median time at N = {PLAN_N}: learned:0.5 {lt:.2f} s, uniform {ut:.2f} s (one process each)",
             bool(lt <= PLAN_SECONDS))
 
@@ -423,11 +434,17 @@ def _figures(out: Path, rows_by_run, quick: bool) -> list[Path]:
 
 
 def _tables(rows_by_run) -> str:
-    ev = evaluation(rows_by_run, ["fmt"])
-    lines = ["FMT\\* solved (95% interval over problems):", "", "| N | uniform | learned:0.5 |", "|---|---|---|"]
-    for n in ev.budgets["uniform"]:
-        lines.append(f"| {int(n)} | {ev.solved('uniform', int(n)).text(percent=True)} | "
-                     f"{ev.solved('learned:0.5', int(n)).text(percent=True)} |")
+    ev = _evaluation(rows_by_run)
+    lines = ["FMT\\* solved, and the paired cost learned:0.5 / uniform on the problems both solve (95% intervals "
+             "over problems):", "", "| N | uniform solved | learned:0.5 solved | paired cost learned / uniform | "
+             "median time uniform / learned (s) |", "|---|---|---|---|---|"]
+    for n in (int(v) for v in ev.budgets["uniform"]):
+        paired = ev.paired_cost("learned:0.5", "uniform", n) if ev.has("learned:0.5", n) else None
+        lines.append(f"| {n} | {ev.solved('uniform', n).text(percent=True)} | "
+                     + (f"{ev.solved('learned:0.5', n).text(percent=True)} | {paired.text(3)} ({paired.count}) | "
+                        if paired is not None else "— | — | ")
+                     + f"{median_time(rows_by_run['uniform'], 'uniform', n):.2f} / "
+                       f"{median_time(rows_by_run['learned'], 'learned:0.5', n):.2f} |")
     return "\n".join(lines) + "\n"
 
 
@@ -435,8 +452,11 @@ LANE_CHANGE = Experiment(
     name="lane-change", figure="Fig. 16",
     summary="LaneChange (two cars, 12-D): learned joint states against the scripted drivers and uniform; FMT* with "
             "uniform and learned:0.5.",
-    runs=(Run("fmt", ENV_ID, ("uniform", "learned:0.5"), LC_BUDGETS, "fmt", MODEL, problems=50,
-              quick_budgets=(100, 200), quick_problems=2),),
+    runs=(Run("uniform", ENV_ID, ("uniform",), LC_BUDGETS, "fmt", None, problems=PROBLEMS, quick_budgets=(100, 200),
+              quick_problems=2),
+          Run("learned", ENV_ID, ("learned:0.5",), LC_BUDGETS, "fmt", MODEL, problems=PROBLEMS,
+              quick_budgets=(100, 200), quick_problems=2)),
+    cost_groups=(("uniform", "learned"),),
     claims=(Claim("each sample is not in self collision (Fig. 16)", _valid),
             Claim("a preference towards the centre of lanes", _lane_centres),
             Claim("the preference to maintain forward velocity", _forward_speed),

@@ -55,15 +55,16 @@ def study():
 
 
 def _rows(uniform_success, learned_success, costs, time_s):
-    rows = []
+    rows = {"uniform": [], "learned": []}
     for p, seed in enumerate((100000, 100001)):
         for n in (100, 1000):
-            rows.append({"problem": p, "seed": seed, "sampler": "uniform", "n_samples": n,
-                         "success": uniform_success, "cost": 50.0 if uniform_success else float("inf"),
-                         "time_s": 0.5, "normalized_cost": 1.0})
-            rows.append({"problem": p, "seed": seed, "sampler": "learned:0.5", "n_samples": n,
-                         "success": learned_success, "cost": costs[p], "time_s": time_s, "normalized_cost": 1.0})
-    return {"fmt": rows}
+            rows["uniform"].append({"problem": p, "seed": seed, "sampler": "uniform", "n_samples": n,
+                                    "success": uniform_success, "cost": 50.0 if uniform_success else float("inf"),
+                                    "time_s": 0.5, "normalized_cost": 1.0})
+            rows["learned"].append({"problem": p, "seed": seed, "sampler": "learned:0.5", "n_samples": n,
+                                    "success": learned_success, "cost": costs[p], "time_s": time_s,
+                                    "normalized_cost": 1.0})
+    return rows
 
 
 def test_claims_on_known_samples_and_rows(study, monkeypatch):
@@ -78,6 +79,8 @@ def test_claims_on_known_samples_and_rows(study, monkeypatch):
     if len(study.rollout_leads):
         assert f"red ahead in learned {float(start[0] > start[2]):.0%}" in text
     rows = _rows(False, True, (40.0, 40.0), 1.0)
+    table = lc._tables(rows)
+    assert "| 1000 | 0% [0%, 0%] | 100% [100%, 100%] | — [—, —] (0) | 0.50 / 1.00 |" in table
     assert lc._uniform_fails(rows)[1] is True and lc._learned_succeeds(rows)[1] is True and lc._fast(rows)[1] is True
     rows = _rows(True, False, (40.0, 40.0), 3.0)
     assert lc._uniform_fails(rows)[1] is False and lc._learned_succeeds(rows)[1] is False and lc._fast(rows)[1] is False
