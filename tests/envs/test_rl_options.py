@@ -144,12 +144,12 @@ def test_position_goal(env_id):
 
 
 def _march(origin, direction, lo, hi, low, high, step=1e-4):
-    t = 0.0
-    while True:
-        p = origin + t * direction
-        if np.any(p < low) or np.any(p > high) or np.any(np.all((p >= lo) & (p <= hi), axis=1)):
-            return t
-        t += step
+    """The first t of 0, step, 2 step, ... where ``origin + t direction`` leaves [low, high] or is in a box."""
+    t = np.arange(0.0, np.linalg.norm(high - low) / np.linalg.norm(direction) + 2 * step, step)  # to past the bounds
+    p = origin + t[:, None] * direction
+    stop = np.any((p < low) | (p > high), axis=1) | np.any(np.all((p[:, None] >= lo) & (p[:, None] <= hi), axis=2), axis=1)
+    assert stop.any(), "the march never left the bounds"
+    return t[np.argmax(stop)]
 
 
 @pytest.mark.parametrize("env_id", ["lsd/Geometric2D-v0", "lsd/Geometric3D-v0", "lsd/NarrowGap2D-v0",
