@@ -42,19 +42,17 @@ def test_rk4_bicycle_driven_by_recovered_inputs_reproduces_an_edge():
     b = np.array([[150.0, 5.625, 30.0, 0.0, 0.0, 0.0], [130.0, 1.875, 27.0, 0.0, -0.5, 0.0], [110.0, 5.0, 24.0, 0.0, 0.0, 0.0]])
     # (p, v, a) layout of the model: (x, y, vx, vy, ax, ay)
     T, h = 5.0, 1e-3
-
-    def inputs(car, t):
-        pos, vel, acc, jerk = ti.trajectory(a, b, np.full((3, 1), t), T=T)
-        flat = np.hstack([pos[:, 0], vel[:, 0], acc[:, 0]])
-        return flat_inputs(flat, jerk[:, 0])
+    steps = int(round(T / h))
+    # the inputs at every half step, in one batch: u[:, 2 i] at t = i h, u[:, 2 i + 1] at t = (i + 1/2) h
+    pos, vel, acc, jerk = ti.trajectory(a, b, np.arange(2 * steps + 1) * (0.5 * h), T=T)
+    u = flat_inputs(np.concatenate([pos, vel, acc], axis=2).reshape(-1, 6), jerk.reshape(-1, 2)).reshape(3, -1, 2)
 
     car = flat_to_bicycle(a)
-    for step in range(int(round(T / h))):
-        t = step * h
-        k1 = bicycle_derivative(car, inputs(car, t))
-        k2 = bicycle_derivative(car + 0.5 * h * k1, inputs(car, t + 0.5 * h))
-        k3 = bicycle_derivative(car + 0.5 * h * k2, inputs(car, t + 0.5 * h))
-        k4 = bicycle_derivative(car + h * k3, inputs(car, t + h))
+    for step in range(steps):
+        k1 = bicycle_derivative(car, u[:, 2 * step])
+        k2 = bicycle_derivative(car + 0.5 * h * k1, u[:, 2 * step + 1])
+        k3 = bicycle_derivative(car + 0.5 * h * k2, u[:, 2 * step + 1])
+        k4 = bicycle_derivative(car + h * k3, u[:, 2 * step + 2])
         car = car + h / 6.0 * (k1 + 2 * k2 + 2 * k3 + k4)
     want = flat_to_bicycle(b)
     assert np.max(np.abs(car[:, :2] - want[:, :2])) <= 1e-6
