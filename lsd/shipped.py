@@ -19,7 +19,8 @@ __all__ = ["EXPERIMENT_MODELS", "MODELS", "REFUSED_ON", "SHIPPED", "shipped_mode
 
 #: shipped model folder name -> the env id it was trained for
 SHIPPED = {"geometric2d": "lsd/Geometric2D-v0", "narrow_passage": "lsd/NarrowPassage-v0",
-           "multirobot3": "lsd/MultiRobot3-v0", "spacecraft": "lsd/Spacecraft-v0", "chain8": "lsd/Chain8-v0"}
+           "multirobot3": "lsd/MultiRobot3-v0", "spacecraft": "lsd/Spacecraft-v0", "chain8": "lsd/Chain8-v0",
+           "lane_change": "lsd/LaneChange-v0"}
 
 #: models shipped for one experiment only (not in ``lsd demo``): name -> env id
 EXPERIMENT_MODELS = {"narrow_passage_single": "lsd/NarrowPassage-v0", "narrow_passage_dependent": "lsd/NarrowPassage-v0",
