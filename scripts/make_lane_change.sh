@@ -4,7 +4,7 @@
 # Run from the repository root in an environment with the project installed (`pip install -e ".[learn]"`).
 # Wall times measured on the shared 2-core development machine (load ~10, one process, nice 10):
 #   generate: 1200 problems in 368 s wall, 69 s CPU (938 accepted, 262 rejected: a car past the road's end);
-#   train:    see lsd/models/lane_change/training.json.
+#   train:    6000 steps in 637 s wall, 178 s CPU (held-out loss 0.0288).
 set -euo pipefail
 WORKERS=${WORKERS:-1}
 PROBLEMS=${PROBLEMS:-1200}   # the issue asks 5000 (about 5 CPU-minutes at the measured rate)
