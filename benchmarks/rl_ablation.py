@@ -13,15 +13,25 @@ Rows (each adds its change to the row before):
   [128, 128], ``lsd.rl.vector_env``);
 * ``stack`` — the goal in the robot's frame and the last 4 frames.
 
+Two rows of the recipe the shipped Geometric2D policy comes from (``scripts/make_policies.sh``), each on its
+own, not on the row before:
+
+* ``goal-frame`` — PPO on the batched env, geodesic reward, 32 rays, ``collision_penalty`` 5, γ 0.99, the
+  goal in the robot's frame (64 envs × 128 steps, batch 4096, 10 epochs, [128, 128]), validated every
+  245,760 steps;
+* ``goal-frame-stack`` — the same with the last 4 frames.
+
 Each row trains with ``lsd.rl.train.train_policy`` into ``OUT/<row>/`` (the policy kept is the best on the
 validation seeds 50000+), then rolls the kept policy out once on each held-out problem (seeds 100000+) and
 appends one JSON line to ``OUT/rows.jsonl``: success rate, mean cost when solved, mean cost ratio to the
 exact shortest path (``lsd_envs.geodesic``: the visibility graph in these worlds), mean steps, the training
 steps and wall time. A row already in ``rows.jsonl`` is skipped, so the script can be stopped and run again.
-``--scale`` multiplies every row's step budget.
+``--scale`` multiplies every row's step budget. ``--no-train`` scores each row's folder as it stands (a run
+stopped before its budget, e.g. by ``lsd rl train``'s Ctrl-C: its best validated policy so far).
 """
 
 import argparse
+import csv
 import json
 import math
 import os
@@ -40,6 +50,9 @@ warnings.filterwarnings("ignore")
 ENV = "lsd/Geometric2D-v0"
 SPARSE = {"reward_type": "sparse", "collision": "stay"}
 GEODESIC = {"reward_type": "geodesic", "collision": "stay"}
+GOAL_FRAME = {"reward_type": "geodesic", "collision": "stay", "rays": 32, "collision_penalty": 5}
+#: PPO as ``scripts/make_policies.sh`` passes it (learning rate and λ: the defaults, 3e-4 and 0.95)
+PPO_CLI = {"n_steps": 128, "batch_size": 4096, "n_epochs": 10, "net_arch": [128, 128], "gamma": 0.99}
 PPO = {"n_steps": 128, "batch_size": 4096, "n_epochs": 10, "learning_rate": 3e-4, "gae_lambda": 0.95,
        "gamma": 0.99, "net_arch": [128, 128]}
 #: row -> (RLConfig keyword arguments, steps at scale 1, evaluation every that many steps)
@@ -55,6 +68,10 @@ ROWS = {
                      "vec_env": "batched"}, 491_520, 163_840),
     "stack": ({"algo": "ppo", "env_kwargs": {**GEODESIC, "rays": 64}, "algo_kwargs": PPO, "n_envs": 64,
                "vec_env": "batched", "goal_frame": True, "frame_stack": 4}, 491_520, 163_840),
+    "goal-frame": ({"algo": "ppo", "env_kwargs": GOAL_FRAME, "algo_kwargs": PPO_CLI, "n_envs": 64, "vec_env": "batched",
+                    "goal_frame": True}, 1_966_080, 245_760),
+    "goal-frame-stack": ({"algo": "ppo", "env_kwargs": GOAL_FRAME, "algo_kwargs": PPO_CLI, "n_envs": 64,
+                          "vec_env": "batched", "goal_frame": True, "frame_stack": 4}, 1_966_080, 245_760),
 }
 
 
@@ -79,7 +96,7 @@ def held_out(policy, problems: int, first_seed: int = 100_000) -> dict:
             "mean_steps": float(np.mean([r.steps for r in results])), "problems": problems}
 
 
-def run_row(name: str, out: Path, scale: float, problems: int, eval_episodes: int) -> dict:
+def run_row(name: str, out: Path, scale: float, problems: int, eval_episodes: int, train: bool = True) -> dict:
     from lsd.rl.config import RLConfig
     from lsd.rl.policy import load_policy
     from lsd.rl.train import train_policy
@@ -89,7 +106,16 @@ def run_row(name: str, out: Path, scale: float, problems: int, eval_episodes: in
     folder = out / name
     cfg = RLConfig(env_id=ENV, steps=steps, out=str(folder), eval_every=every, eval_episodes=eval_episodes,
                    seed=0, **kwargs)
-    summary = train_policy(cfg, progress=False, resume=(folder / "run.json").exists())
+    if train:
+        summary = train_policy(cfg, progress=False, resume=(folder / "run.json").exists())
+    else:
+        recorded = json.loads((folder / "run.json").read_text())
+        if {k: v for k, v in recorded.items() if k != "steps"} != {k: v for k, v in cfg.record().items() if k != "steps"}:
+            raise SystemExit(f"rl_ablation.py: error: {folder}/run.json is not the {name!r} row's run")
+        curve = [{k: float(v) for k, v in r.items()} for r in csv.DictReader((folder / "learning_curve.csv").open())]
+        best = max(reversed(curve), key=lambda r: r["success_rate"])  # training keeps the later of equal rows
+        summary = {"steps": int(curve[-1]["steps"]), "wall_s": curve[-1]["wall_s"],
+                   "best": {"steps": int(best["steps"]), "success_rate": best["success_rate"]}}
     t0 = time.perf_counter()
     scores = held_out(load_policy(folder), problems)
     best = summary["best"] or {}
@@ -105,6 +131,7 @@ def main() -> None:
     parser.add_argument("--scale", type=float, default=1.0)
     parser.add_argument("--problems", type=int, default=50)
     parser.add_argument("--eval-episodes", type=int, default=20)
+    parser.add_argument("--no-train", action="store_true", help="score each row's folder as it stands")
     args = parser.parse_args()
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
@@ -115,7 +142,7 @@ def main() -> None:
             raise SystemExit(f"rl_ablation.py: error: --rows: expected names of {list(ROWS)}, got {name!r}")
         if name in done:
             continue
-        row = run_row(name, out, args.scale, args.problems, args.eval_episodes)
+        row = run_row(name, out, args.scale, args.problems, args.eval_episodes, train=not args.no_train)
         with log.open("a") as f:
             f.write(json.dumps(row) + "\n")
         print(f"| {name} | {row['success_rate']:.2f} | {row['mean_cost']:.3f} | {row['cost_ratio']:.2f} | "
