@@ -8,8 +8,8 @@ Example:
     >>> from lsd.experiments import EXPERIMENTS
     >>> list(EXPERIMENTS)[:4]
     ['geometric', 'spacecraft', 'narrow-passage', 'chain']
-    >>> list(EXPERIMENTS)[4:8]
-    ['lambda-sweep', 'dependent-sets', 'maze-generalization', 'iterative-retraining']
+    >>> list(EXPERIMENTS)[4:]
+    ['lambda-sweep', 'dependent-sets', 'maze-generalization', 'iterative-retraining', 'lane-change']
 """
 
 from __future__ import annotations
@@ -22,12 +22,10 @@ from lsd.experiments.maze import MAZE_GENERALIZATION
 from lsd.experiments.multirobot import ITERATIVE_RETRAINING
 from lsd.experiments.paper import GEOMETRIC, LAMBDA_SWEEP, NARROW_PASSAGE
 from lsd.experiments.spacecraft import SPACECRAFT
-from lsd.shipped import MODELS
 
 __all__ = ["EXPERIMENTS", "Claim", "Experiment", "Run", "run_experiment", "write_index"]
 
 #: name -> experiment, in the paper's order
 EXPERIMENTS: dict[str, Experiment] = {e.name: e for e in (GEOMETRIC, SPACECRAFT, NARROW_PASSAGE, CHAIN, LAMBDA_SWEEP,
-                                                          DEPENDENT_SETS, MAZE_GENERALIZATION, ITERATIVE_RETRAINING)}
-if LANE_CHANGE.runs[0].model in MODELS:  # Fig. 16: listed once its model ships
-    EXPERIMENTS[LANE_CHANGE.name] = LANE_CHANGE
+                                                          DEPENDENT_SETS, MAZE_GENERALIZATION, ITERATIVE_RETRAINING,
+                                                          LANE_CHANGE)}

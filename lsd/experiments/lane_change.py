@@ -169,7 +169,8 @@ def sample_study(model, size: StudySize, learned: Callable | None = None) -> Sam
 
     Args:
         model: the model folder of the learned samples: the CVAE's own draws (``z`` from seed 0), before the
-            learned sampler's rejection of invalid states; uniform samples are the state box's, before rejection too.
+            learned sampler's rejection of invalid states (every state of a dependent set); uniform samples are
+            the state box's, before rejection too.
         size: how many of each (:data:`FULL`, :data:`QUICK`).
         learned: instead of the model, ``learned(problem, conditioning, n) -> (n, 12)`` states.
     """
@@ -178,8 +179,11 @@ def sample_study(model, size: StudySize, learned: Callable | None = None) -> Sam
     def draw(seed: int, n: int):
         env.reset(seed=int(seed))
         base = env.unwrapped
-        if learned is None:
-            states = cached_model(model)[0].sample_numpy(base.conditioning_vector(), n, rng=0)
+        if learned is None:  # a model of dependent sets decodes k consecutive states per row
+            cvae = cached_model(model)[0]
+            k = cvae.x_dim // base.problem.dim
+            rows = -(-n // k)
+            states = cvae.sample_numpy(base.conditioning_vector(), rows, rng=0).reshape(rows * k, -1)[:n]
         else:
             states = learned(base.problem, base.conditioning_vector(), n)
         uniform = base.problem.space.sample_uniform(n, np.random.default_rng(0))
@@ -428,7 +432,7 @@ def metrics_figure(study: SampleStudy, path: Path) -> Path:
     return path
 
 
-def _figures(out: Path, rows_by_run, quick: bool) -> list[Path]:
+def _figures(out: Path, rows_by_run, quick: bool, env_version: str = "v0") -> list[Path]:
     study = _study(quick)
     return [fig16(study, Path(out) / "fig16.png"), metrics_figure(study, Path(out) / "lane_change_metrics.png")]
 
