@@ -45,6 +45,7 @@ from matplotlib.figure import Figure
 from lsd.drivers import demonstrations, drive, lane_change_world
 from lsd.experiments.base import EVALUATION_SEED, Claim, Experiment, Run, median_time, reference_kind
 from lsd.measures import RESAMPLES, SEED, Estimate, Evaluation, at_least, at_most
+from lsd.plots import plot_convergence
 from lsd.shipped import shipped_model_dir
 from lsd_envs.registration import make_env
 from lsd_envs.worlds.lane_change import LANE_WIDTH, LANES, ROAD_LENGTH, LaneChangeValidity, lane_centers
@@ -378,6 +379,7 @@ def fig16(study: SampleStudy, path: Path) -> Path:
     the training demonstrations' positions in black; a grey line joins the two cars of a sample."""
     fig = Figure(figsize=(12, 7.5), dpi=100)
     axes = fig.subplots(3, 1)
+    fig.subplots_adjust(left=0.05, right=0.99, bottom=0.07, top=0.96, hspace=0.45)
     base = _env().unwrapped
     base.reset(seed=study.fixed_seed)
     study.fixed.draw(axes[0], base.problem)
@@ -402,7 +404,6 @@ def fig16(study: SampleStudy, path: Path) -> Path:
         ax.set_ylim(-0.5, LANES * LANE_WIDTH + 0.5)
         ax.set_ylabel("y (m)")
     axes[-1].set_xlabel("x (m)")
-    fig.tight_layout()
     fig.savefig(path)
     return path
 
@@ -411,6 +412,7 @@ def metrics_figure(study: SampleStudy, path: Path) -> Path:
     """Histograms on the fixed start: lane offset, ẋ and the gap x_r − x_b of rollouts, learned and uniform."""
     fig = Figure(figsize=(13, 3.6), dpi=100)
     axes = fig.subplots(1, 3)
+    fig.subplots_adjust(left=0.05, right=0.99, bottom=0.15, top=0.9, wspace=0.2)
     sets = (("rollouts", study.rollouts, "k"), ("learned", study.learned, "tab:red"),
             ("uniform", study.uniform, "tab:green"))
     what = (("lateral offset from the nearest lane centre (m)", lambda s: lane_offsets(s).ravel(),
@@ -427,14 +429,16 @@ def metrics_figure(study: SampleStudy, path: Path) -> Path:
     axes[0].legend(fontsize=7)
     fig.suptitle(f"start {study.fixed_seed}: {len(study.rollout_leads)} driver rollouts, learned and uniform samples",
                  fontsize=9)
-    fig.tight_layout()
     fig.savefig(path)
     return path
 
 
 def _figures(out: Path, rows_by_run, quick: bool, env_version: str = "v0") -> list[Path]:
     study = _study(quick)
-    return [fig16(study, Path(out) / "fig16.png"), metrics_figure(study, Path(out) / "lane_change_metrics.png")]
+    path = Path(out) / "convergence.png"   # both runs in one figure (one cost group)
+    plot_convergence([r for run in ("uniform", "learned") for r in rows_by_run[run]], path,
+                     title="lane-change: uniform and learned:0.5, FMT*")
+    return [path, fig16(study, Path(out) / "fig16.png"), metrics_figure(study, Path(out) / "lane_change_metrics.png")]
 
 
 def _tables(rows_by_run) -> str:
@@ -461,6 +465,7 @@ LANE_CHANGE = Experiment(
           Run("learned", ENV_ID, ("learned:0.5",), LC_BUDGETS, "fmt", MODEL, problems=PROBLEMS,
               quick_budgets=(100, 200), quick_problems=2)),
     cost_groups=(("uniform", "learned"),),
+    convergence=False,
     claims=(Claim("each sample is not in self collision (Fig. 16)", _valid),
             Claim("a preference towards the centre of lanes", _lane_centres),
             Claim("the preference to maintain forward velocity", _forward_speed),
