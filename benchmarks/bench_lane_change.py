@@ -89,13 +89,15 @@ def fmt_rows(problems: int, n: int, spec: str, model) -> dict:
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--problems", type=int, default=5)
+    parser.add_argument("--problems", type=int, default=5, help="held-out problems for FMT* (0: pair costs only)")
     parser.add_argument("--pairs", type=int, default=200_000)
     parser.add_argument("--samples", default="1000,2000")
     parser.add_argument("--model", default=None, help="a model folder: also time learned:0.5")
     args = parser.parse_args()
     for name, (rate, cpu, finite) in pair_costs_per_second(args.pairs).items():
         print(f"pair costs, {name}: {rate:,.0f} pairs/s wall, {cpu:,.0f} per CPU second ({finite:.1%} finite)")
+    if args.problems <= 0:  # the pair costs only
+        return
     specs = ["uniform"] + (["learned:0.5"] if args.model else [])
     print("\n| sampler | N | solved | median time (s) | median CPU (s) | sampling | neighbours | motion checks | rest of search |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")

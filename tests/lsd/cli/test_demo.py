@@ -5,7 +5,7 @@ import shutil
 import pytest
 
 from lsd.cli import main
-from lsd.shipped import MODELS, shipped_model_dir
+from lsd.shipped import shipped_model_dir
 
 
 @pytest.mark.slow
@@ -25,7 +25,6 @@ def test_demo_writes_tables_and_pictures(tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.skipif("lane_change" not in MODELS, reason="the lane_change model is not shipped yet")
 def test_demo_includes_the_lane_change(tmp_path):
     """The lane change's section and its row of learned_samples.png, on the shipped model at one small budget."""
     models = tmp_path / "models"
@@ -35,8 +34,9 @@ def test_demo_includes_the_lane_change(tmp_path):
                  "--samples", "100", "--workers", "1", "--quiet"]) == 0
     text = (out / "summary.md").read_text()
     assert "## lsd/LaneChange-v0" in text and "| learned:0.5 | 100 |" in text and "| uniform | 100 |" in text
-    for f in ("learned_samples.png", "lane_change/convergence.png", "lane_change/results.csv"):
+    for f in ("learned_samples.png", "lane_change/convergence.png"):
         assert (out / f).stat().st_size > 1000
+    assert len((out / "lane_change" / "results.csv").read_text().splitlines()) == 1 + 2 * 2  # problems x samplers
 
 
 def test_demo_refuses_a_model_it_does_not_cover(tmp_path, capsys):
