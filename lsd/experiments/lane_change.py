@@ -58,7 +58,7 @@ ENV_ID = "lsd/LaneChange-v0"
 MODEL = "lane_change"
 LC_BUDGETS = (100, 200, 500, 1000, 2000)
 #: held-out problems of the planning runs (sized to a shared 2-core machine: benchmarks/RESULTS.md section 21)
-PROBLEMS = 40
+PROBLEMS = 25
 #: the first candidate of the fixed start of Fig. 16 and of the drivers' rollouts (:func:`fixed_start`)
 FIXED_SEED = EVALUATION_SEED
 #: the episode seeds of the pilot rollouts that pick the fixed start (apart from the rollouts measured: 0, 1, …)
