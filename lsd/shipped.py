@@ -26,7 +26,8 @@ SHIPPED = {"geometric2d": "lsd/Geometric2D-v0", "narrow_passage": "lsd/NarrowPas
 EXPERIMENT_MODELS = {"narrow_passage_single": "lsd/NarrowPassage-v0", "narrow_passage_dependent": "lsd/NarrowPassage-v0",
                      "maze_low": "lsd/MazeLow-v0", "maze_medium": "lsd/MazeMedium-v0", "maze_high": "lsd/MazeHigh-v0",
                      "maze_mixed": "lsd/MazeMixed-v0", **{f"multirobot3_round{i}": "lsd/MultiRobot3-v0" for i in (1, 2, 3)},
-                     "geometric2d_v1": "lsd/Geometric2D-v1"}
+                     "geometric2d_v1": "lsd/Geometric2D-v1", "narrow_passage_single_v1": "lsd/NarrowPassage-v1",
+                     "narrow_passage_dependent_v1": "lsd/NarrowPassage-v1"}
 
 #: every shipped model: name -> env id
 MODELS = {**SHIPPED, **EXPERIMENT_MODELS}

@@ -10,6 +10,11 @@ The sets' phases: the shipped v0 model learned from three *consecutive* plan sta
 1/6, 1/2 and 5/6 (:func:`lsd.demonstrations.spread_phases`), the paper's dispersed sets.
 ``claims.md`` says which phases each model's data has (its ``data_manifest.json``).
 
+On v1 (``--env-version v1``, the non-trivial ``lsd/NarrowPassage-v1``) the runs use the pair trained that
+way on NarrowPassage-v1 problems, ``narrow_passage_single_v1`` and ``narrow_passage_dependent_v1``
+(:func:`lsd.experiments.base.versioned_model`; ``scripts/make_dependent.sh`` has both recipes), at the
+budgets :data:`V1_BUDGETS`.
+
 Example:
     >>> from lsd.experiments.dependent import DEPENDENT_SETS
     >>> [run.name for run in DEPENDENT_SETS.runs], DEPENDENT_SETS.runs[1].model
@@ -25,13 +30,15 @@ from matplotlib.figure import Figure
 
 from lsd.experiments.base import Claim, Experiment, Run, all_of, evaluation, straddle, table, to_quality_text
 from lsd.measures import SOLVED_90, at_least, at_most
-from lsd.shipped import shipped_model_dir
+from lsd.shipped import MODELS, shipped_model_dir
 from planners.errors import ModelFileError
 
 __all__ = ["DEPENDENT_SETS"]
 
 ENV_ID = "lsd/NarrowPassage-v0"
 BUDGETS = (50, 100, 200, 500, 1000)
+#: the budgets on v1: without 1000 (the v1 run had to fit a machine shared by eight; the claim reads N = 100)
+V1_BUDGETS = BUDGETS[:-1]
 SAMPLERS = ("learned:0.5", "learned:0.9")
 #: the phases of the dependent sets' demonstrations from now on (``lsd generate --phases``)
 PHASES = "spread"
@@ -100,13 +107,21 @@ def _figure(out: Path, rows_by_run, quick: bool, env_version: str = "v0") -> lis
 DEPENDENT_SETS = Experiment(
     name="dependent-sets", figure="Fig. 11",
     summary="NarrowPassage: single-state against three-state dependent sample sets (same data), λ = 0.5 and 0.9, FMT*.",
-    runs=(Run("single", ENV_ID, SAMPLERS, BUDGETS, "fmt", "narrow_passage_single", quick_budgets=(50, 100)),
-          Run("dependent", ENV_ID, SAMPLERS, BUDGETS, "fmt", "narrow_passage_dependent", quick_budgets=(50, 100))),
+    runs=(Run("single", ENV_ID, SAMPLERS, BUDGETS, "fmt", "narrow_passage_single", quick_budgets=(50, 100),
+              budgets_by_version={"v1": V1_BUDGETS}),
+          Run("dependent", ENV_ID, SAMPLERS, BUDGETS, "fmt", "narrow_passage_dependent", quick_budgets=(50, 100),
+              budgets_by_version={"v1": V1_BUDGETS})),
     claims=(Claim("at 100 samples and λ = 0.9, dependent sets raise success from 82% to 93%", _success_at_100),
             Claim("dependent sets cost no more than single states", _cost_no_worse)),
     figures=_figure,
     notes=("Costs are compared problem by problem (paired cost); within 5% is not read here.",
            "Demonstration phases: " + "; ".join(f"`{m}`: {data_phases(m)}" for m in
                                                 ("narrow_passage_single", "narrow_passage_dependent"))
-           + f" (the recipe from now on: `lsd generate --dependent 3 --phases {PHASES}`).",),
+           + f" (the recipe from now on: `lsd generate --dependent 3 --phases {PHASES}`); on v1: "
+           + "; ".join(f"`{m}`: {data_phases(m)}" for m in ("narrow_passage_single_v1", "narrow_passage_dependent_v1")
+                       if m in MODELS) + ".",
+           "On v1 (`--env-version v1`) the pair learned from 200 NarrowPassage-v1 problems only (seeds 0–199, 9600 "
+           "states; v0: 2000 problems), 500 Adam steps each (v0: 6000; more overfit these data), and the runs stop at "
+           "N = 500: the v1 "
+           "recipe had to fit a machine shared by eight (`scripts/make_dependent.sh`).",),
 )

@@ -187,6 +187,10 @@ NARROW_PASSAGE = Experiment(
 
 
 # ------------------------------------------------------------------ Fig. 10: λ sweep
+#: the λ sweep's budgets on v1 (``--env-version v1``): up to 500 (the v1 run had to fit a machine shared by eight)
+LAMBDA_V1_BUDGETS = (100, 200, 500)
+
+
 def _label(lam: float) -> str:
     return f"learned:{lam:g}"
 
@@ -264,9 +268,10 @@ LAMBDA_SWEEP = Experiment(
     name="lambda-sweep", figure="Fig. 10",
     summary="The learned fraction λ ∈ {0, …, 1} on NarrowPassage (run fmt) and on the spacecraft (run spacecraft), FMT*.",
     runs=(Run("fmt", "lsd/NarrowPassage-v0", tuple(_label(lam) for lam in LAMBDAS), (100, 200, 500, 1000, 2000),
-              "fmt", "narrow_passage", problems=30, quick_budgets=(100, 300)),
+              "fmt", "narrow_passage", problems=30, quick_budgets=(100, 300),
+              budgets_by_version={"v1": LAMBDA_V1_BUDGETS}),
           Run("spacecraft", "lsd/Spacecraft-v0", tuple(_label(lam) for lam in LAMBDAS), (100, 200, 500, 1000),
-              "fmt", "spacecraft", problems=30, quick_budgets=(50, 100))),
+              "fmt", "spacecraft", problems=30, quick_budgets=(50, 100), budgets_by_version={"v1": LAMBDA_V1_BUDGETS})),
     claims=(Claim("λ ≥ 0.25 converge alike (NarrowPassage)", _alike),
             Claim("λ ≥ 0.75 keep failing on a few problems as N grows (NarrowPassage)", _high_lambda_fails),
             Claim("runtime rises quickly for λ above 0.5 (NarrowPassage)", _runtime_rises),
@@ -275,5 +280,7 @@ LAMBDA_SWEEP = Experiment(
                   _on(_high_lambda_fails, "spacecraft")),
             Claim("runtime rises quickly for λ above 0.5 (spacecraft)", _on(_runtime_rises, "spacecraft"))),
     figures=_lambda_figure,
-    notes=("λ = 0 is `learned:0` (all uniform, through the same mixture code path).",),
+    notes=("λ = 0 is `learned:0` (all uniform, through the same mixture code path).",
+           "On v1 (`--env-version v1`, the v0 models: their conditioning is v1's) the runs stop at N = 500 (v0: 2000 "
+           "and 1000): the v1 run had to fit a machine shared by eight, so 'the largest N' of the claims is 500.",),
 )

@@ -3,6 +3,7 @@ refusals (issue #23)."""
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -11,6 +12,7 @@ import pytest
 from lsd.cli import main
 from lsd.experiments import EXPERIMENTS, Experiment, Run
 from lsd.experiments.base import EVALUATION_SEED, for_version, versioned_env
+from lsd.experiments.dependent import V1_BUDGETS as DEPENDENT_V1_BUDGETS
 from lsd.experiments.maze import (
     BUDGETS,
     LEARNED,
@@ -24,6 +26,7 @@ from lsd.experiments.maze import (
     grids,
     run_name,
 )
+from lsd.experiments.paper import LAMBDA_V1_BUDGETS
 from lsd.shipped import MODELS, REFUSED_ON, shipped_model_dir
 from planners.errors import ModelFileError
 from wrappers.samplers import check_model_dir
@@ -87,11 +90,30 @@ def test_on_v1_budgets_the_maze_claims_and_tables_read_cost_at_500():
         assert f"**Solved at {n} samples**" in text
 
 
-def test_the_v1_experiments_keep_their_v0_definitions():
-    for name in ("lambda-sweep", "dependent-sets"):
-        v0, v1 = EXPERIMENTS[name], for_version(EXPERIMENTS[name], "v1")
-        assert [r.budgets for r in v1.runs] == [r.budgets for r in v0.runs]
-        assert all(r.env_id.endswith("-v1") for r in v1.runs) and all(r.env_id.endswith("-v0") for r in v0.runs)
+def test_the_lambda_sweep_on_v1_stops_at_500_with_the_v0_models():
+    v0, v1 = EXPERIMENTS["lambda-sweep"], for_version(EXPERIMENTS["lambda-sweep"], "v1")
+    assert [r.budgets for r in v1.runs] == [LAMBDA_V1_BUDGETS] * 2 and v0.runs[0].budgets[-1] == 2000
+    assert [r.env_id for r in v1.runs] == ["lsd/NarrowPassage-v1", "lsd/Spacecraft-v1"]
+    assert [r.model for r in v1.runs] == [r.model for r in v0.runs]
+
+
+def test_the_dependent_sets_on_v1_use_the_pair_trained_on_the_same_spread_v1_data():
+    v0, v1 = EXPERIMENTS["dependent-sets"], for_version(EXPERIMENTS["dependent-sets"], "v1")
+    assert [r.model for r in v1.runs] == ["narrow_passage_single_v1", "narrow_passage_dependent_v1"]
+    assert {r.env_id for r in v1.runs} == {"lsd/NarrowPassage-v1"} and {r.env_id for r in v0.runs} == {
+        "lsd/NarrowPassage-v0"}
+    assert {r.budgets for r in v1.runs} == {DEPENDENT_V1_BUDGETS} and 100 in DEPENDENT_V1_BUDGETS
+    manifests = []
+    for run in v1.runs:
+        meta = check_model_dir(shipped_model_dir(run.model), run.env_id, seed=EVALUATION_SEED)
+        manifest = json.loads((shipped_model_dir(run.model) / "data_manifest.json").read_text())
+        assert manifest["settings"]["env_id"] == "lsd/NarrowPassage-v1"
+        assert manifest["settings"]["phases"] == "spread" and manifest["settings"]["dependent"] == 3
+        assert manifest["settings"]["first_seed"] + manifest["settings"]["n_problems"] <= EVALUATION_SEED
+        manifests.append((manifest["dataset_sha256"], meta["data_manifest_hash"]))
+        assert meta["metadata"]["dependent"] == (3 if "dependent" in run.model else 1)
+    assert manifests[0] == manifests[1]  # one dataset
+    assert "`narrow_passage_dependent_v1`: spread, 48 states per plan" in " ".join(v1.notes)
 
 
 def test_the_models_declared_refused_on_v1_are_refused_and_the_list_and_the_run_say_why(tmp_path, capsys):
