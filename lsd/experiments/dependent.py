@@ -13,7 +13,7 @@ The sets' phases: the shipped v0 model learned from three *consecutive* plan sta
 On v1 (``--env-version v1``, the non-trivial ``lsd/NarrowPassage-v1``) the runs use the pair trained that
 way on NarrowPassage-v1 problems, ``narrow_passage_single_v1`` and ``narrow_passage_dependent_v1``
 (:func:`lsd.experiments.base.versioned_model`; ``scripts/make_dependent.sh`` has both recipes), at the
-budgets :data:`V1_BUDGETS`.
+budgets :data:`V1_BUDGETS` on :data:`V1_PROBLEMS` held-out problems.
 
 Example:
     >>> from lsd.experiments.dependent import DEPENDENT_SETS
@@ -39,6 +39,8 @@ ENV_ID = "lsd/NarrowPassage-v0"
 BUDGETS = (50, 100, 200, 500, 1000)
 #: the budgets on v1: without 1000 (the v1 run had to fit a machine shared by eight; the claim reads N = 100)
 V1_BUDGETS = BUDGETS[:-1]
+#: held-out problems per run on v1 (100 did not fit either)
+V1_PROBLEMS = 50
 SAMPLERS = ("learned:0.5", "learned:0.9")
 #: the phases of the dependent sets' demonstrations from now on (``lsd generate --phases``)
 PHASES = "spread"
@@ -108,9 +110,9 @@ DEPENDENT_SETS = Experiment(
     name="dependent-sets", figure="Fig. 11",
     summary="NarrowPassage: single-state against three-state dependent sample sets (same data), λ = 0.5 and 0.9, FMT*.",
     runs=(Run("single", ENV_ID, SAMPLERS, BUDGETS, "fmt", "narrow_passage_single", quick_budgets=(50, 100),
-              budgets_by_version={"v1": V1_BUDGETS}),
+              budgets_by_version={"v1": V1_BUDGETS}, problems_by_version={"v1": V1_PROBLEMS}),
           Run("dependent", ENV_ID, SAMPLERS, BUDGETS, "fmt", "narrow_passage_dependent", quick_budgets=(50, 100),
-              budgets_by_version={"v1": V1_BUDGETS})),
+              budgets_by_version={"v1": V1_BUDGETS}, problems_by_version={"v1": V1_PROBLEMS})),
     claims=(Claim("at 100 samples and λ = 0.9, dependent sets raise success from 82% to 93%", _success_at_100),
             Claim("dependent sets cost no more than single states", _cost_no_worse)),
     figures=_figure,
@@ -122,6 +124,6 @@ DEPENDENT_SETS = Experiment(
                        if m in MODELS) + ".",
            "On v1 (`--env-version v1`) the pair learned from 200 NarrowPassage-v1 problems only (seeds 0–199, 9600 "
            "states; v0: 2000 problems), 500 Adam steps each (v0: 6000; more overfit these data), and the runs stop at "
-           "N = 500: the v1 "
-           "recipe had to fit a machine shared by eight (`scripts/make_dependent.sh`).",),
+           "N = 500 on 50 held-out problems (seeds 100000–100049; v0: 100): the v1 recipe had to fit a machine "
+           "shared by eight (`scripts/make_dependent.sh`), and the intervals are wider for it.",),
 )

@@ -103,6 +103,7 @@ def test_the_dependent_sets_on_v1_use_the_pair_trained_on_the_same_spread_v1_dat
     assert {r.env_id for r in v1.runs} == {"lsd/NarrowPassage-v1"} and {r.env_id for r in v0.runs} == {
         "lsd/NarrowPassage-v0"}
     assert {r.budgets for r in v1.runs} == {DEPENDENT_V1_BUDGETS} and 100 in DEPENDENT_V1_BUDGETS
+    assert {r.problems for r in v1.runs} == {50} and {r.problems for r in v0.runs} == {100}
     manifests = []
     for run in v1.runs:
         meta = check_model_dir(shipped_model_dir(run.model), run.env_id, seed=EVALUATION_SEED)
