@@ -483,8 +483,8 @@ LANE_CHANGE = Experiment(
            "The demonstrations are the scripted drivers of `lsd.drivers` (no human data); the rollouts are "
            "episode seeds 0, 1, … from the fixed start, the rejected ones left out. The fixed start is the first "
            "held-out problem where red starts behind and faster and 16 pilot rollouts (episode seeds 10000+) end in "
-           "both orders, red ahead in at least half (`fixed_start`: the drivers only, no model; the quick form takes "
-           "the first held-out problem).",
+           "both orders, red ahead in at least half, else the first where they end in both orders (`fixed_start`: "
+           "the drivers only, no model; the quick form takes the first held-out problem).",
            "The sample claims are measured on samples drawn here (`lsd.experiments.lane_change.sample_study`), not "
            "on results.csv."),
 )
