@@ -3,7 +3,7 @@
 Example:
     >>> from lsd.shipped import SHIPPED, shipped_model_dir
     >>> sorted(SHIPPED)
-    ['chain8', 'geometric2d', 'multirobot3', 'narrow_passage', 'spacecraft']
+    ['chain8', 'geometric2d', 'lane_change', 'multirobot3', 'narrow_passage', 'spacecraft']
     >>> (shipped_model_dir("geometric2d") / "config.json").is_file()
     True
 """
