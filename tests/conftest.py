@@ -29,8 +29,9 @@ SERIAL_TESTS = (
     "tests/lsd/test_rl_checkpoint.py::test_ctrl_c_at_a_checkpoint_then_resume_keeps_every_validation_row",
     # time limits kept to 10 % + 50 ms, and work done within a time limit
     "tests/faults/test_budgets.py::*",
-    "tests/envs/test_world_checks.py::test_world_conformance[*-check_time_limit_honoured[*",
-    "tests/planners/test_conformance.py::test_planner_conformance[*-check_time_budget_respected]",
+    # (the conformance suites' timed checks, in whichever module runs them: matched by their names)
+    "tests/*::*-check_time_limit_honoured[*",
+    "tests/*::*-check_time_budget_respected]",
     "tests/envs/test_bad_input_worlds.py::test_a_fine_chain_resolution_honours_the_time_limit",
     "tests/envs/test_bad_input_worlds.py::test_a_long_chain_edge_stops_at_the_deadline_and_pieces_give_the_same_answers",
     "tests/envs/test_bad_input_worlds.py::test_the_spacecraft_honours_the_time_limit",

@@ -44,6 +44,8 @@ def test_the_rule_matches_node_ids_with_and_without_parameters():
     assert is_serial("tests/envs/test_world_checks.py::test_world_conformance[lsd/Chain8-v0-check_time_limit_honoured[bit]]")
     assert is_serial("tests/planners/test_conformance.py::test_planner_conformance[bit-one_box-time_limit-"
                      "check_time_budget_respected]")
+    assert is_serial("tests/envs/test_spacecraft.py::test_planner_conformance_on_the_spacecraft["
+                     "prm-check_time_budget_respected]")
     assert not is_serial("tests/planners/test_prm.py::test_time_limit_only_not")
     assert not is_serial("tests/envs/test_world_checks.py::test_world_conformance[lsd/Chain8-v0-check_seeds_in_range]")
     assert not is_serial("tests/planners/test_conformance.py::test_planner_conformance[bit-one_box-"
@@ -55,6 +57,8 @@ def test_every_serial_pattern_names_a_test_that_exists():
     functions = functions_of_the_tests()
     for pattern in SERIAL_TESTS:
         path, _, name = pattern.partition("::")
+        if "*" in path:
+            continue  # a check matched by name in every module (test_the_parametrized_serial_checks_keep_their_names)
         assert (ROOT / path).is_file(), f"SERIAL_TESTS names {path}, which is gone"
         name = name.split("[")[0]
         if name != "*":
