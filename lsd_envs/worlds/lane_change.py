@@ -37,8 +37,9 @@ state valid. The world holds K goal states (``goal_samples``, default 8; JSON ``
 goal states every planner adds (:attr:`LaneChangeGoal.anchor_states`; the first is the ``center``):
 the first K of the region's uniform draws that the motion checks' state test accepts, drawn from the
 world's own stream after the start and the exits, so they depend on the exits and target lanes and
-never on the start's values. A problem file without ``goal_states`` gets K such draws from a fixed
-seed (again nothing of the start is read).
+never on the start's values. A problem file must hold its ``goal_states`` (they are part of the
+problem: a default would give another one); a spec built in code without them gets K such draws
+from a fixed seed (again nothing of the start is read).
 
 **JSON** (other keys kept on a round trip)::
 
@@ -568,7 +569,7 @@ class LaneChangeSpec:
         Raises:
             ProblemFileError: a missing field, or a field of the wrong form (naming the field, what was
                 expected and the value); the road, car, ``dim`` and ``bounds`` must be the system's;
-                ``goal_states`` (optional) must be 1 to ``MAX_GOAL_SAMPLES`` states in the goal region.
+                ``goal_states`` must be 1 to ``MAX_GOAL_SAMPLES`` states in the goal region.
         """
         if not isinstance(data, dict):
             raise ProblemFileError("problem", "a JSON object", type(data).__name__, path)
@@ -628,13 +629,15 @@ class LaneChangeSpec:
         for c, car in enumerate(CARS):
             if by_car[car][0] <= start[X[c]]:
                 raise ProblemFileError("exits", f"{car}'s exit beyond its start x {start[X[c]]:g}", by_car[car][0], path)
-        goal_states = None
-        if "goal_states" in data:
-            raw = data["goal_states"]
-            if not isinstance(raw, list) or not 1 <= len(raw) <= MAX_GOAL_SAMPLES:
-                raise ProblemFileError("goal_states", f"a list of 1 to {MAX_GOAL_SAMPLES} states of {STATE_DIM} "
-                                       "numbers", raw if not isinstance(raw, list) else f"{len(raw)} entries", path)
-            goal_states = json_array(raw, (len(raw), STATE_DIM), "goal_states", path)
+        if "goal_states" not in data:
+            raise ProblemFileError("goal_states", f"the problem's goal states, a list of 1 to {MAX_GOAL_SAMPLES} states "
+                                   f"of {STATE_DIM} numbers (lsd writes them with every lane-change problem)",
+                                   "no such key", path)
+        raw = data["goal_states"]
+        if not isinstance(raw, list) or not 1 <= len(raw) <= MAX_GOAL_SAMPLES:
+            raise ProblemFileError("goal_states", f"a list of 1 to {MAX_GOAL_SAMPLES} states of {STATE_DIM} "
+                                   "numbers", raw if not isinstance(raw, list) else f"{len(raw)} entries", path)
+        goal_states = json_array(raw, (len(raw), STATE_DIM), "goal_states", path)
         spec = cls(start=start, exit_x=np.array([by_car[c][0] for c in CARS]),
                    exit_lane=np.array([by_car[c][1] for c in CARS]), goal_tolerance=tol, weights=weights,
                    a_lat=a_lat, safety_margin=float(margin), resolution=resolution, goal_states=goal_states,

@@ -1,6 +1,7 @@
 """The lane-change world: exact state checks against independent referees, conservative motion checks rechecked at
 10x finer resolution, the goal region, and the JSON schema's validation."""
 
+import dataclasses
 import json
 
 import numpy as np
@@ -163,10 +164,14 @@ def test_goal_states_are_drawn_from_the_goal_region_and_do_not_depend_on_the_sta
                                                                                         0, 0, 0, 0, 0]).tolist()})
     assert np.array_equal(moved.to_problem().goal.anchor_states, anchors)       # another start, the same goals
     data = spec.to_dict()
-    del data["goal_states"]                       # a file without them: K draws from a fixed seed, start unread
-    one = LaneChangeSpec.from_dict(data).to_problem().goal.anchor_states
-    data["start"] = moved.start.tolist()
-    assert one.shape == (8, 12) and np.array_equal(LaneChangeSpec.from_dict(data).to_problem().goal.anchor_states, one)
+    del data["goal_states"]                       # a file must hold them: a default would be another problem
+    with pytest.raises(ProblemFileError, match="goal_states") as err:
+        LaneChangeSpec.from_dict(data)
+    assert err.value.field == "goal_states"
+    built = dataclasses.replace(spec, goal_states=None)     # a spec built in code: K draws from a fixed seed
+    one = built.to_problem().goal.anchor_states
+    again = dataclasses.replace(built, start=moved.start).to_problem().goal.anchor_states
+    assert one.shape == (8, 12) and np.array_equal(again, one)              # the start is never read
     assert random_lane_change_world(np.random.default_rng(6), goal_samples=3).goal_states.shape == (3, 12)
     with pytest.raises(InvalidInput, match="goal_samples"):
         random_lane_change_world(np.random.default_rng(6), goal_samples=0)
