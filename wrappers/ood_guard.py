@@ -30,7 +30,7 @@ Example:
     >>> from wrappers.learning.cvae import CVAE
     >>> from wrappers.learned_sampler import LearnedSampler
     >>> from wrappers.ood_guard import GuardedMixture
-    >>> problem = box_world_problem(([0, 0], [1, 1]), [], [0.1, 0.1], [0.9, 0.9], 0.05)
+    >>> problem = box_world_problem(([-1e3, -1e3], [1e3, 1e3]), [], [0.1, 0.1], [0.9, 0.9], 0.05)  # all valid
     >>> model = CVAE(x_dim=2, y_dim=1, latent_dim=2, hidden=(8,))
     >>> model.fit_normalization(np.random.default_rng(0).random((50, 2)), np.zeros((50, 1)))
     >>> model.condition_range = (np.array([0.0]), np.array([1.0]))      # trained on conditions in [0, 1]
