@@ -18,7 +18,9 @@ solved problem whose ``K`` states lie at the placed phases of its duration and
 whose path is its 10 Hz states; a rejected one is an unsolved problem. The
 manifest's ``drivers`` holds the parameter ranges, the rejections counted by
 reason and the acceptance rate, and each shard entry's ``drivers`` every
-episode's parameters and outcome.
+episode's parameters and outcome. ``source="highd"`` (lane-change envs) reads the
+user's own highD copy (``highd_dir``) into demonstrations with :mod:`lsd.highd`
+(problem ``first_seed + i`` is accepted pair ``i``; never into a package folder).
 
 **Parallelism and stopping.** Problems go to :class:`lsd.jobs.JobRunner`: local
 worker processes (``workers``) or a Dask cluster (``scheduler``: an address or a
@@ -74,15 +76,16 @@ from wrappers.samplers import SamplerSpec, check_model_dir, set_decoder_threads
 __all__ = ["DEFAULT_SHARD_SIZE", "SOURCES", "GenerateConfig", "generate_dataset", "run_generate"]
 
 DEFAULT_SHARD_SIZE = 100
-#: where demonstrations come from: planned (``planner``) or the scripted lane-change drivers (``drivers``)
-SOURCES = ("planner", "drivers")
+#: where demonstrations come from: planned (``planner``), the scripted lane-change drivers (``drivers``) or the
+#: user's highD copy (``highd``)
+SOURCES = ("planner", "drivers", "highd")
 #: settings that define a dataset's content (a resume must match them all)
 _SETTING_KEYS = ("env_id", "env_kwargs", "first_seed", "n_problems", "planner", "n_samples", "runs",
                  "states_per_problem", "shard_size", "store_paths", "sampler", "model_sha256", "planner_kwargs",
-                 "dependent", "phases", "source")
+                 "dependent", "phases", "source", "highd_sha256")
 #: what a manifest written before a setting existed means by it
 _SETTING_DEFAULTS = {"sampler": "uniform", "model_sha256": None, "planner_kwargs": {}, "dependent": 1,
-                     "phases": "even", "source": "planner"}
+                     "phases": "even", "source": "planner", "highd_sha256": None}
 
 
 @dataclass
@@ -113,8 +116,9 @@ class GenerateConfig:
         phases: where the states lie along each plan: ``"even"`` (ends included) or ``"spread"`` (sets of
             ``dependent`` states, one in each ``dependent``-th of the plan:
             :func:`lsd.demonstrations.spread_phases`; ``states_per_problem`` a multiple of ``dependent``).
-        source: ``"planner"`` (default) or ``"drivers"`` (module docstring; lane-change envs only, no
-            sampler, model or planner options, one run).
+        source: ``"planner"`` (default), ``"drivers"`` or ``"highd"`` (module docstring; lane-change envs only,
+            no sampler, model or planner options, one run).
+        highd_dir: the highD folder ``source="highd"`` reads (``n_problems`` None: every accepted pair).
     """
 
     out: str | os.PathLike
@@ -137,14 +141,18 @@ class GenerateConfig:
     dependent: int = 1
     phases: str = "even"
     source: str = "planner"
+    highd_dir: str | os.PathLike | None = None
 
     def __post_init__(self) -> None:
         if self.source not in SOURCES:
             raise InvalidInput("source", f"one of {list(SOURCES)}", self.source)
         if self.env_id not in ENVS:
             raise InvalidInput("env_id", f"one of {sorted(ENVS)}", self.env_id)
-        positive_int(self.n_problems, "n_problems")
-        seed_int(self.first_seed, "first_seed", count=self.n_problems)
+        if (self.source == "highd") != (self.highd_dir is not None):
+            raise InvalidInput("highd_dir", "a highD folder exactly when source is 'highd'", self.highd_dir)
+        if not (self.source == "highd" and self.n_problems is None):
+            positive_int(self.n_problems, "n_problems")
+        seed_int(self.first_seed, "first_seed", count=self.n_problems or 1)
         if self.planner not in PLANNERS:
             raise InvalidInput("planner", f"one of {sorted(PLANNERS)}", self.planner)
         for name in ("n_samples", "runs", "states_per_problem", "shard_size", "dependent"):
@@ -179,15 +187,20 @@ class GenerateConfig:
         self.planner_kwargs = check_planner_options(self.planner, self.planner_kwargs)
         if self.model is not None:
             self.model = str(self.model)
-        if self.source == "drivers":
+        if self.source in ("drivers", "highd"):
             if not ENVS[self.env_id].entry_point_text.startswith("lsd_envs.envs.lane_change:"):
-                raise InvalidInput("env_id", "a lane-change env for source 'drivers' (the drivers drive two cars "
-                                   "changing lanes)", self.env_id)
+                raise InvalidInput("env_id", f"a lane-change env for source '{self.source}' (its demonstrations are "
+                                   "two cars changing lanes)", self.env_id)
             for name, default in (("sampler", "uniform"), ("model", None), ("planner_kwargs", {}), ("runs", 1)):
                 if getattr(self, name) != default and not (name == "runs" and self.runs == DEFAULT_RUNS):
-                    raise InvalidInput(name, "to be left out for source 'drivers' (no planner runs)",
+                    raise InvalidInput(name, f"to be left out for source '{self.source}' (no planner runs)",
                                        getattr(self, name))
             self.runs = 1
+        if self.source == "highd":
+            from lsd.highd import check_out_of_package
+
+            check_out_of_package(self.out)
+            self.highd_dir = str(self.highd_dir)
         check_output_dir(self.out, "out")
 
     def record(self, model_sha256: str | None) -> dict:
@@ -260,6 +273,10 @@ def run_generate(config: GenerateConfig, *, progress: bool = True,
             or an unreadable manifest.
         JobInterrupted: SIGINT or SIGTERM; the message says what was kept.
     """
+    if config.source == "highd":
+        from lsd.highd import generate_highd
+
+        return generate_highd(config, progress=progress, on_shard=on_shard)
     model_sha = None
     if config.model is not None:
         model_sha = check_model_dir(config.model, config.env_id, config.env_kwargs, config.first_seed)["tensors"]["sha256"]

@@ -12,6 +12,11 @@ folder, and resumes where it stopped when run again with the same settings
 
 drives the lane-change problems with the scripted drivers of :mod:`lsd.drivers`
 instead (accepted episodes are the solved problems).
+
+    lsd generate --env lsd/LaneChange-v0 --source highd --highd-dir ~/highD/data --out ~/lsd-data/highd
+
+reads the user's own highD copy with :mod:`lsd.highd` (every accepted pair, or the first
+``--problems M``); highD's licence forbids redistribution, so the folder may not lie in a package.
 """
 
 from __future__ import annotations
@@ -23,20 +28,26 @@ import time
 from lsd.cli.common import add_max_memory, add_planner_option, apply_max_memory, json_object, planner_options
 from lsd.demonstrations import DEFAULT_RUNS, DEFAULT_SAMPLES, DEFAULT_STATES, PHASES
 from lsd.generate import DEFAULT_SHARD_SIZE, SOURCES, GenerateConfig, run_generate
+from planners.errors import InvalidInput
 from planners.registry import PLANNERS
 
 #: GenerateConfig parameter -> flag, where the names differ
 FLAGS = {"env_id": "--env", "n_problems": "--problems", "n_samples": "--samples", "store_paths": "--no-paths",
-         "env_kwargs": "--env-kwargs", "planner_kwargs": "--planner-option"}
+         "env_kwargs": "--env-kwargs", "planner_kwargs": "--planner-option", "highd_dir": "--highd-dir"}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--env", required=True, help="environment id (see `lsd envs`)")
-    parser.add_argument("--problems", type=int, required=True, metavar="M", help="number of problems M")
+    parser.add_argument("--problems", type=int, default=None, metavar="M",
+                        help="number of problems M (required, except with --source highd: at most M pairs)")
     parser.add_argument("--out", required=True, metavar="DIR", help="dataset folder (created; resumed if it exists)")
     parser.add_argument("--source", default=SOURCES[0], choices=SOURCES,
-                        help="planner (default: plan each problem) or drivers (lane-change envs: the scripted "
-                             "IDM/MOBIL drivers of lsd.drivers; no planner options)")
+                        help="planner (default: plan each problem), drivers (lane-change envs: the scripted "
+                             "IDM/MOBIL drivers of lsd.drivers; no planner options) or highd (lane-change envs: "
+                             "your own highD copy, --highd-dir)")
+    parser.add_argument("--highd-dir", default=None, metavar="DIR",
+                        help="the highD folder (NN_tracks.csv, NN_tracksMeta.csv, NN_recordingMeta.csv) for "
+                             "--source highd; what it gives must not be redistributed")
     parser.add_argument("--planner", default="fmt", choices=sorted(PLANNERS), help="planner (default fmt)")
     add_planner_option(parser)
     parser.add_argument("--samples", type=int, default=DEFAULT_SAMPLES, metavar="N",
@@ -78,6 +89,8 @@ def _states(args) -> int:
 
 def run(args) -> int:
     apply_max_memory(args.max_memory)
+    if args.problems is None and args.source != "highd":
+        raise InvalidInput("n_problems", "a number of problems M (required unless --source highd)", None)
     config = GenerateConfig(
         args.out, args.env, args.problems, first_seed=args.first_seed, planner=args.planner,
         n_samples=args.samples, runs=args.runs, states_per_problem=_states(args),
@@ -85,7 +98,7 @@ def run(args) -> int:
         store_paths=not args.no_paths, workers=None if args.scheduler else args.workers, scheduler=args.scheduler,
         overwrite=args.overwrite, sampler=args.sampler, model=args.model,
         planner_kwargs=planner_options(args.planner_option), dependent=args.dependent, phases=args.phases,
-        source=args.source)
+        source=args.source, highd_dir=args.highd_dir)
     t0 = time.perf_counter()
     manifest = run_generate(config, progress=not args.no_progress)
     c = manifest["counts"]
