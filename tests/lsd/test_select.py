@@ -1,0 +1,102 @@
+"""lsd select: a grid of (β, latent size) trained, judged by validation planning, the best chosen and kept."""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+
+import pytest
+
+pytest.importorskip("torch")
+
+from lsd.cli import main  # noqa: E402
+from lsd.select import SELECTION_FILE, SelectConfig  # noqa: E402
+from planners.errors import InvalidInput  # noqa: E402
+
+ENV = "lsd/Geometric2D-v0"
+
+
+def _select(data, out, *extra):
+    return main(["select", "--env", ENV, "--data", str(data), "--out", str(out), "--betas", "1e-3,1e-2",
+                 "--latents", "3", "--steps", "300", "--hidden", "16", "--log-every", "100",
+                 "--checkpoint-every", "100", "--threads", "1", "--problems", "5", "--large-budget", "500",
+                 "--quiet", *extra])
+
+
+@pytest.fixture(scope="module")
+def selection(tmp_path_factory):
+    root = tmp_path_factory.mktemp("select")
+    data = root / "data"
+    assert main(["generate", "--env", ENV, "--problems", "8", "--samples", "300", "--runs", "1",
+                 "--states-per-problem", "6", "--out", str(data), "--no-progress"]) == 0
+    out = root / "sel"
+    assert _select(data, out) == 0
+    return data, out
+
+
+def test_selection_records_every_candidate_and_chooses_the_argmax(selection):
+    data, out = selection
+    doc = json.loads((out / SELECTION_FILE).read_text())
+    entries = doc["candidates"]
+    assert [e["name"] for e in entries] == ["beta0.001-latent3", "beta0.01-latent3"]
+    assert [(e["beta"], e["latent_dim"]) for e in entries] == [(1e-3, 3), (1e-2, 3)]
+    for e in entries:
+        assert 0 <= e["within_5pct"] <= 1 and 0 <= e["solved"] <= 1
+        assert e["within_5pct"] <= e["solved"]  # an unsolved problem is never within 5%
+        assert e["held_out_loss"] is not None and math.isfinite(e["held_out_loss"])
+        assert e["trained_now"]
+    best = max(e["within_5pct"] for e in entries)
+    chosen = next(e for e in entries if e["name"] == doc["chosen"]["name"])
+    assert chosen["within_5pct"] == best
+    tied = [e for e in entries if e["within_5pct"] == best]
+    assert chosen["solved"] == max(e["solved"] for e in tied)
+    assert doc["validation_seeds"] == [50000, 50004] and doc["problems"] == 5 and doc["budget"] == 200
+    assert doc["reference"] == {"uniform_budgets": [200, 500]}
+    # the chosen folder is the chosen model: the same weights, no checkpoints
+    model = out / "candidates" / chosen["name"] / "model"
+    assert (out / "chosen" / "model.safetensors").read_bytes() == (model / "model.safetensors").read_bytes()
+    assert not (out / "chosen" / "checkpoints").exists()
+    # the scores are recomputed independently from the evaluations' results.csv
+    import csv
+
+    def best_costs(path, budget=None):
+        costs = {}
+        with open(path) as f:
+            for r in csv.DictReader(f):
+                if budget is None or int(r["n_samples"]) == budget:
+                    c = float(r["cost"]) if r["success"] == "True" else math.inf
+                    costs[int(r["seed"])] = min(costs.get(int(r["seed"]), math.inf), c)
+        return costs
+
+    ref = best_costs(out / "uniform" / "results.csv")
+    if all(math.isfinite(v) for v in ref.values()):
+        for e in entries:
+            got = best_costs(out / "candidates" / e["name"] / "eval" / "results.csv")
+            assert e["within_5pct"] == sum(got[s] <= 1.05 * ref[s] for s in ref) / len(ref)
+
+
+def test_a_rerun_keeps_finished_candidates(selection, capsys):
+    data, out = selection
+    stamps = {p: os.stat(p).st_mtime_ns for p in (out / "candidates").glob("*/model/model.safetensors")}
+    before = json.loads((out / SELECTION_FILE).read_text())
+    assert _select(data, out) == 0
+    assert "(kept)" in capsys.readouterr().out
+    after = json.loads((out / SELECTION_FILE).read_text())
+    assert {p: os.stat(p).st_mtime_ns for p in stamps} == stamps
+    assert [e["trained_now"] for e in after["candidates"]] == [False, False]
+    strip = [{k: v for k, v in e.items() if k != "trained_now"} for e in after["candidates"]]
+    assert strip == [{k: v for k, v in e.items() if k != "trained_now"} for e in before["candidates"]]
+    assert after["chosen"] == before["chosen"]
+    # other training settings in the same folder are refused, naming --out
+    assert _select(data, out, "--lr", "5e-4") == 2
+
+
+def test_held_out_seeds_are_refused(tmp_path, capsys):
+    with pytest.raises(InvalidInput) as err:
+        SelectConfig(ENV, [str(tmp_path)], str(tmp_path / "o"), validation_seed=99_980, problems=50)
+    assert err.value.field == "validation_seeds"
+    assert main(["select", "--env", ENV, "--data", str(tmp_path), "--out", str(tmp_path / "o"),
+                 "--validation-seeds", "100000", "--problems", "5"]) == 2
+    assert "--validation-seeds: expected validation seeds below 100000" in capsys.readouterr().err
+    SelectConfig(ENV, [str(tmp_path)], str(tmp_path / "o"), validation_seed=99_995, problems=5)  # 99999 is the last
