@@ -116,9 +116,10 @@ class ValueSampler(Sampler):
         if not np.isfinite(self.route):
             return np.ones(len(candidates), bool)
         n = len(candidates)
-        to = self._steps(np.repeat(self.start, n, axis=0), candidates)
-        onward = self._steps(candidates, np.repeat(self.goal, n, axis=0))
-        return to + onward <= (1.0 + self.margin) * self.route + self.slack
+        states = np.concatenate([np.repeat(self.start, n, axis=0), candidates])  # start -> s, then s -> goal
+        goals = np.concatenate([candidates, np.repeat(self.goal, n, axis=0)])
+        steps = self._steps(states, goals)  # one critic call for both legs of every candidate
+        return steps[:n] + steps[n:] <= (1.0 + self.margin) * self.route + self.slack
 
     def sample(self, n: int) -> np.ndarray:
         n = int(n)
@@ -126,7 +127,9 @@ class ValueSampler(Sampler):
             return np.zeros((0, self.dim))
         kept, have, drawn = [], 0, 0
         while have < n and drawn < self.tries * n:
-            batch = self._uniform.sample(max(2 * (n - have), 64))
+            rate = max(have / drawn if drawn else 0.5, 1.0 / self.tries)  # the acceptance seen so far
+            size = min(max(int(np.ceil(1.2 * (n - have) / rate)), 64), self.tries * n - drawn)
+            batch = self._uniform.sample(max(size, 1))
             drawn += len(batch)
             good = batch[self.keep(batch)]
             kept.append(good)

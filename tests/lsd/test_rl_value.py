@@ -99,3 +99,31 @@ def test_rl_value_needs_a_critic_and_plans_with_one(critic_folder):
     result = planner_class("fmt")(problem, sampler, seed=0).solve(n_samples=300)
     if result.success:  # the path rechecked by the problem's own motion check
         assert problem.check_motions(result.path[:-1], result.path[1:]).all()
+
+
+class _Counting(_Euclid):
+    """``_Euclid`` that counts its calls and the rows each call scores."""
+
+    def __init__(self):
+        super().__init__()
+        self.rows = []
+
+    def steps_to_goal(self, obs):
+        self.rows.append(len(obs["observation"]))
+        return super().steps_to_goal(obs)
+
+
+def test_the_route_test_is_one_critic_call_per_round_and_rounds_grow_with_refusals():
+    problem = box_world_problem(([0, 0], [1, 1]), [], [0.1, 0.1], [0.9, 0.9], 0.05)
+    critic = _Counting()
+    sampler = ValueSampler(problem, critic, {}, rng=0, margin=0.02, slack=0.0)
+    critic.rows.clear()  # the route itself was one call of one row
+    candidates = np.random.default_rng(2).uniform(size=(40, 2))
+    kept = sampler.keep(candidates)
+    assert critic.rows == [80]  # both legs of all 40 candidates in one call
+    legs = (np.linalg.norm(candidates - 0.1, axis=1) + np.linalg.norm(candidates - 0.9, axis=1)) / 0.05
+    np.testing.assert_array_equal(kept, legs <= 1.02 * 0.8 * np.sqrt(2) / 0.05)
+    critic.rows.clear()
+    out = sampler.sample(200)  # a thin ellipse keeps few: later rounds draw for the acceptance seen
+    assert len(out) == 200 and sampler.shortfall == 0 and len(critic.rows) <= 4
+    assert sum(critic.rows) // 2 == sampler.drawn <= sampler.tries * 200
