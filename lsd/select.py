@@ -7,8 +7,8 @@
 validation problems with :func:`lsd.evaluate.run_evaluation`, and uniform once
 beside them, on the same problems and planner. A candidate's score is its
 *within-5% fraction*: the share of the problems whose cost is at most 1.05 times
-the problem's reference cost, which is the cheapest cost uniform found (at N and
-at a large budget, default 2000), or, with ``reference``, the cost of an
+the problem's reference cost, which is uniform's cost at a large budget
+(default 2000; the same planner, seeded runs of their own), or, with ``reference``, the cost of an
 ``lsd reference`` file (read by :func:`lsd.reference.load_reference`). Where the
 reference has no cost (nothing solved the problem) the cheapest cost any run
 of the selection found stands in, and ``selection.json`` counts those problems.
@@ -19,8 +19,8 @@ solved fraction, then the lower held-out loss, then the earlier in the grid.
 fraction and held-out loss, uniform's at N, the chosen one and why;
 ``OUT/chosen`` is a copy of the chosen model folder (without its checkpoints).
 Validation seeds must lie below 100000 (the held-out problems are never tuned
-on). Everything resumes: a finished candidate model (its ``training.json``
-written with the same settings) is kept, and evaluations resume by problem.
+on, nor may a dataset hold them). Everything resumes: a finished candidate model
+(its ``training.json`` written with the same settings, on the same data) is kept, and evaluations resume by problem.
 
 Example:
     >>> import tempfile, os
@@ -41,6 +41,7 @@ Example:
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import math
 import os
@@ -48,6 +49,7 @@ import shutil
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from lsd.dataset_format import read_manifest
 from lsd.evaluate import EvalConfig, run_evaluation
 from lsd.outputs import check_output_dir
 from lsd.reference import load_reference, reference_digest
@@ -98,7 +100,7 @@ class SelectConfig:
         validation_seed: seed of the first validation problem (its problems must stay below 100000).
         problems: number of validation problems.
         budget: the sample budget N the candidates are judged at.
-        large_budget: uniform's large budget whose best cost is the reference (without ``reference``).
+        large_budget: uniform's large budget whose cost is the reference (without ``reference``).
         lam: the learned share λ of the judged ``learned:λ`` mixture.
         reference: an ``lsd reference`` file for the validation problems (instead of uniform at ``large_budget``).
         planner, planner_kwargs, env_kwargs, workers: as :class:`lsd.evaluate.EvalConfig`.
@@ -169,24 +171,47 @@ def _eval(config: SelectConfig, out: Path, samplers: list[str], budgets: list[in
         env_kwargs=config.env_kwargs, plots=False, planner_kwargs=config.planner_kwargs), progress=progress)
 
 
-def _finished(model_dir: Path, settings: TrainConfig) -> bool:
-    """Whether ``model_dir`` holds a finished training with these settings (else: train, or resume)."""
+def _data_checks(config: SelectConfig) -> str | None:
+    """The datasets' identity as :func:`lsd.train.train_model` records it (None where a manifest lacks one);
+    refuses validation seeds that a dataset holds (they would be trained on)."""
+    hashes = []
+    first, last = config.validation_seed, config.validation_seed + config.problems - 1
+    for folder in config.data:
+        manifest = read_manifest(Path(folder)) or {}
+        seeds = manifest.get("seeds") or {}
+        lo, count = seeds.get("first"), seeds.get("count")
+        if isinstance(lo, int) and isinstance(count, int) and lo <= last and first < lo + count:
+            raise InvalidInput("validation_seeds", f"seeds no dataset holds ({folder} holds {lo}–{lo + count - 1}; "
+                               f"the validation problems are {first}–{last})", config.validation_seed)
+        hashes.append(manifest.get("dataset_sha256"))
+    if any(h is None for h in hashes):
+        return None
+    return hashes[0] if len(hashes) == 1 else hashlib.sha256("\n".join(hashes).encode()).hexdigest()
+
+
+def _finished(model_dir: Path, settings: TrainConfig, data_hash: str | None) -> bool:
+    """Whether ``model_dir`` holds a finished training with these settings on these data (else: train, or
+    resume)."""
     record = model_dir / "training.json"
     if not (record.is_file() and (model_dir / "model.safetensors").is_file()):
         return False
     saved = json.loads(record.read_text()).get("config", {})
     wanted = json.loads(json.dumps(settings.record()))
     differ = sorted(k for k in wanted if k not in _NOT_COMPARED and saved.get(k) != wanted[k])
+    if data_hash is not None and (model_dir / "config.json").is_file():
+        if json.loads((model_dir / "config.json").read_text()).get("data_manifest_hash") != data_hash:
+            differ.append("data")
     if differ:
         raise InvalidInput("out", f"a fresh folder or one whose candidates were trained with the same settings "
                            f"({model_dir}: {', '.join(differ)} differ)", str(model_dir.parent.parent))
     return True
 
 
-def _train(config: SelectConfig, candidate: Candidate, model_dir: Path, progress: bool) -> tuple[bool, dict]:
+def _train(config: SelectConfig, candidate: Candidate, model_dir: Path, data_hash: str | None,
+           progress: bool) -> tuple[bool, dict]:
     """Train (or keep) one candidate's model; whether it was trained now, and its training.json."""
     settings = dataclasses.replace(config.train, beta=candidate.beta, latent_dim=candidate.latent_dim)
-    trained = not _finished(model_dir, settings)
+    trained = not _finished(model_dir, settings, data_hash)
     if trained:
         kwargs = {f.name: getattr(settings, f.name) for f in dataclasses.fields(settings)
                   if f.name not in ("recon_weights", "grid_shape")}
@@ -223,12 +248,14 @@ def run_selection(config: SelectConfig, progress: bool = True) -> dict:
     """Train, evaluate and choose (or resume); writes ``selection.json`` and ``chosen/``; returns the record.
 
     Raises:
-        InvalidInput: ``out`` holds candidates trained with other settings; a bad reference file.
+        InvalidInput: ``out`` holds candidates trained with other settings or data; validation seeds a dataset
+            holds; a bad reference file.
         DatasetError: as :func:`lsd.train.train_model`.
         JobInterrupted: SIGINT or SIGTERM (what is finished is kept; the same call resumes).
     """
     out = check_output_dir(config.out, "out")
     seeds = config.seeds()
+    data_hash = _data_checks(config)
     file_ref = None
     if config.reference is not None:  # checked before any training
         file_ref = load_reference(config.reference, config.env_id, seeds, env_kwargs=config.env_kwargs,
@@ -239,12 +266,12 @@ def run_selection(config: SelectConfig, progress: bool = True) -> dict:
     results = []
     for cand in config.candidates():
         model_dir = out / "candidates" / cand.name / "model"
-        trained, record = _train(config, cand, model_dir, progress)
+        trained, record = _train(config, cand, model_dir, data_hash, progress)
         rows = _eval(config, out / "candidates" / cand.name / "eval", [learned], [config.budget],
                      os.fspath(model_dir), progress)
         results.append((cand, trained, record, _costs(rows, learned)))
     uniform_at_n = _costs(uniform_rows, "uniform", config.budget)
-    base = file_ref if file_ref is not None else _costs(uniform_rows, "uniform")
+    base = file_ref if file_ref is not None else _costs(uniform_rows, "uniform", config.large_budget)
     found = [uniform_at_n] + [c for *_, c in results]
     reference, stand_ins = {}, 0
     for s in seeds:
@@ -276,7 +303,7 @@ def run_selection(config: SelectConfig, progress: bool = True) -> dict:
         "env_id": config.env_id, "sampler": learned, "planner": config.planner, "budget": config.budget,
         "validation_seeds": [seeds[0], seeds[-1]], "problems": len(seeds), "within": WITHIN,
         "reference": ({"file": config.reference, "sha256": reference_digest(config.reference)} if file_ref is not None
-                      else {"uniform_budgets": uniform_budgets}),
+                      else {"uniform_budget": config.large_budget}),
         "reference_stand_ins": stand_ins,
         "uniform": {"within_5pct": within_fraction(uniform_at_n, reference),
                     "solved": sum(not math.isnan(uniform_at_n.get(s, math.nan)) for s in seeds) / len(seeds)},

@@ -6,7 +6,7 @@ trains one model per (β, latent size) of ``--betas`` x ``--latents`` (default 1
 other training options shared (as ``lsd train``), plans ``--problems`` validation problems from
 ``--validation-seeds`` (default 50 from 50000; seeds 100000+ are the held-out problems and are refused) with
 each model's ``learned:0.5`` mixture and with uniform at N = ``--budget`` (FMT*), and scores each model by the
-share of problems within 5% of the best cost uniform found at ``--large-budget`` (or of ``--reference FILE``,
+share of problems within 5% of uniform's cost at ``--large-budget`` (or of ``--reference FILE``,
 made by ``lsd reference``). Writes ``OUT/selection.json`` (every candidate's within-5% fraction, solved
 fraction and held-out loss, the chosen one and why) and ``OUT/chosen`` (a copy of the chosen model folder).
 Finished candidates and evaluated problems are kept: the same command resumes (see :mod:`lsd.select`).
@@ -53,7 +53,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--problems", type=int, default=50, metavar="M", help="validation problems (default 50)")
     parser.add_argument("--budget", type=int, default=200, metavar="N", help="sample budget judged (default 200)")
     parser.add_argument("--large-budget", type=int, default=2000, metavar="N_REF",
-                        help="uniform's budget whose best cost is the reference (default 2000)")
+                        help="uniform's budget whose cost is the reference (default 2000)")
     parser.add_argument("--reference", default=None, metavar="FILE",
                         help="reference costs of the validation problems (lsd reference) instead")
     parser.add_argument("--lambda", dest="lam", type=float, default=0.5, metavar="λ",

@@ -52,7 +52,7 @@ def test_selection_records_every_candidate_and_chooses_the_argmax(selection):
     tied = [e for e in entries if e["within_5pct"] == best]
     assert chosen["solved"] == max(e["solved"] for e in tied)
     assert doc["validation_seeds"] == [50000, 50004] and doc["problems"] == 5 and doc["budget"] == 200
-    assert doc["reference"] == {"uniform_budgets": [200, 500]}
+    assert doc["reference"] == {"uniform_budget": 500}
     # the chosen folder is the chosen model: the same weights, no checkpoints
     model = out / "candidates" / chosen["name"] / "model"
     assert (out / "chosen" / "model.safetensors").read_bytes() == (model / "model.safetensors").read_bytes()
@@ -69,11 +69,14 @@ def test_selection_records_every_candidate_and_chooses_the_argmax(selection):
                     costs[int(r["seed"])] = min(costs.get(int(r["seed"]), math.inf), c)
         return costs
 
-    ref = best_costs(out / "uniform" / "results.csv")
-    if all(math.isfinite(v) for v in ref.values()):
-        for e in entries:
-            got = best_costs(out / "candidates" / e["name"] / "eval" / "results.csv")
-            assert e["within_5pct"] == sum(got[s] <= 1.05 * ref[s] for s in ref) / len(ref)
+    ref = best_costs(out / "uniform" / "results.csv", 500)
+    assert all(math.isfinite(v) for v in ref.values()) and doc["reference_stand_ins"] == 0
+    for e in entries:
+        got = best_costs(out / "candidates" / e["name"] / "eval" / "results.csv")
+        assert e["within_5pct"] == sum(got[s] <= 1.05 * ref[s] for s in ref) / len(ref)
+        assert e["solved"] == sum(math.isfinite(got[s]) for s in ref) / len(ref)
+    uniform_n = best_costs(out / "uniform" / "results.csv", 200)
+    assert doc["uniform"]["within_5pct"] == sum(uniform_n[s] <= 1.05 * ref[s] for s in ref) / len(ref)
 
 
 def test_a_rerun_keeps_finished_candidates(selection, capsys):
@@ -88,8 +91,25 @@ def test_a_rerun_keeps_finished_candidates(selection, capsys):
     strip = [{k: v for k, v in e.items() if k != "trained_now"} for e in after["candidates"]]
     assert strip == [{k: v for k, v in e.items() if k != "trained_now"} for e in before["candidates"]]
     assert after["chosen"] == before["chosen"]
-    # other training settings in the same folder are refused, naming --out
+    # other training settings, or other data, in the same folder are refused, naming --out
+    capsys.readouterr()
     assert _select(data, out, "--lr", "5e-4") == 2
+    err = capsys.readouterr().err
+    assert "--out: expected a fresh folder" in err and "lr differ" in err
+    other = data.parent / "other"
+    assert main(["generate", "--env", ENV, "--problems", "8", "--first-seed", "20", "--samples", "300", "--runs", "1",
+                 "--states-per-problem", "6", "--out", str(other), "--no-progress"]) == 0
+    capsys.readouterr()
+    assert _select(other, out) == 2
+    assert "data differ" in capsys.readouterr().err
+
+
+def test_validation_seeds_a_dataset_holds_are_refused(selection, tmp_path, capsys):
+    data, _ = selection  # seeds 0-7
+    assert _select(data, tmp_path / "o", "--validation-seeds", "5") == 2
+    err = capsys.readouterr().err
+    assert "--validation-seeds: expected seeds no dataset holds" in err and "holds 0–7" in err
+    assert not (tmp_path / "o" / "candidates").exists()  # refused before any training
 
 
 def test_held_out_seeds_are_refused(tmp_path, capsys):
