@@ -35,7 +35,7 @@ from planners.systems.bicycle import flat_to_bicycle
 GOAL_PER_CAR = 5
 #: the bicycle quantities the 12 flat states determine, per car (the ``bicycle`` entry)
 BICYCLE_NAMES = ("heading", "speed", "accel", "curvature", "steer")
-#: values of ``observation_layout``: ``observation`` the 12 flat states (and ``bicycle`` the other 10), or all 22
+#: values of ``observation_layout``: ``observation`` all 22 (the default), or the 12 flat states (and ``bicycle`` the other 10)
 LAYOUTS = ("flat", "full")
 
 
@@ -100,13 +100,13 @@ class LaneChangeEnv(PlanningEnv):
 
     A flat ``Dict`` of float32 arrays:
 
-    * ``observation`` (12): the state, the planners' 12 flat states; ``bicycle`` (10): per car
-      (red, blue) its heading ψ, speed v, longitudinal acceleration, curvature κ and steering
-      angle δ, which the flat state determines. Together the 22 values of
+    * ``observation`` (22, the default ``observation_layout="full"``): the state, the planners' 12
+      flat states, then per car (red, blue) its heading ψ, speed v, longitudinal acceleration,
+      curvature κ and steering angle δ, which the flat state determines — the 22 values of
       :func:`bicycle_observation`: the paper gives its lane change "a total of 22 states" without
       listing them, and this is our reading of that number (the data source logs the 12 flat ones).
-      With ``observation_layout="full"``, ``observation`` holds all 22 (the state first) and there
-      is no ``bicycle`` entry. Planners plan in the 12.
+      With ``observation_layout="flat"``, ``observation`` holds the 12 and a ``bicycle`` entry the
+      other 10. Planners plan in the 12.
     * ``achieved_goal`` (10): per car ``(min(x − x_exit, 0), y, ẏ, ẍ, ÿ)``; ``desired_goal`` (10):
       per car ``(0, y_target, 0, 0, 0)``. The goal is reached when, per car, the first entry is at
       least the desired one and the others are within the goal tolerances (0.4 m, 0.3 m/s,
@@ -152,11 +152,11 @@ class LaneChangeEnv(PlanningEnv):
         >>> import lsd_envs
         >>> env = gym.make("lsd/LaneChange-v0")
         >>> obs, info = env.reset(seed=0)
-        >>> obs["observation"].shape, obs["bicycle"].shape, obs["achieved_goal"].shape
-        ((12,), (10,), (10,))
-        >>> env.unwrapped.conditioning_vector().shape, gym.make("lsd/LaneChange-v0", observation_layout="full"
-        ...     ).reset(seed=0)[0]["observation"].shape
-        ((16,), (22,))
+        >>> obs["observation"].shape, obs["achieved_goal"].shape
+        ((22,), (10,))
+        >>> flat = gym.make("lsd/LaneChange-v0", observation_layout="flat").reset(seed=0)[0]
+        >>> env.unwrapped.conditioning_vector().shape, flat["observation"].shape, flat["bicycle"].shape
+        ((16,), (12,), (10,))
         >>> obs, reward, terminated, truncated, info = env.step(env.action_space.sample() * 0)
         >>> reward == env.compute_reward(obs["achieved_goal"], obs["desired_goal"], info), info["collision"]
         (True, False)
@@ -166,7 +166,7 @@ class LaneChangeEnv(PlanningEnv):
                  max_jerk_x: float = 8.0, max_jerk_y: float = 4.0, collision_penalty: float = 1.0,
                  goal_bonus: float = 1.0, reward_type: str = "cost", collision: str = "terminate",
                  rays: int | bool = 0, shaping_gamma: float = 1.0, nontrivial: bool = False,
-                 observation_layout: str = "flat", goal_samples: int = GOAL_SAMPLES):
+                 observation_layout: str = "full", goal_samples: int = GOAL_SAMPLES):
         self.goal_samples = check_goal_samples(goal_samples)
         if observation_layout not in LAYOUTS:
             raise InvalidInput("observation_layout", f"one of {list(LAYOUTS)}", observation_layout)

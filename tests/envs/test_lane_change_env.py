@@ -19,7 +19,7 @@ def make(**kwargs):
 
 
 def test_observation_is_the_state_and_the_bicycle_entry_what_it_determines():
-    env = make()
+    env = make(observation_layout="flat")
     base = env.unwrapped
     obs, *_ = env.step(np.array([0.5, 0.3, -0.2, -0.4], dtype=np.float32))
     s = base.state
@@ -30,7 +30,8 @@ def test_observation_is_the_state_and_the_bicycle_entry_what_it_determines():
         kappa = np.tan(car[5]) / 2.7
         want = [car[2], car[3], car[4], kappa, car[5]]
         assert np.allclose(obs["bicycle"][5 * c:5 * c + 5], want, rtol=1e-6, atol=1e-7)
-    full = make(observation_layout="full")
+    full = make()                                   # the default: all 22 in `observation` (the layout)
+    assert full.unwrapped.observation_layout == "full"
     o, *_ = full.step(np.array([0.5, 0.3, -0.2, -0.4], dtype=np.float32))
     assert o["observation"].shape == (22,) and "bicycle" not in o
     assert np.array_equal(o["observation"], bicycle_observation(full.unwrapped.state[None])[0].astype(np.float32))

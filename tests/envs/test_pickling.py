@@ -40,10 +40,9 @@ def test_env_pickles_after_reset_and_goes_on_the_same(env_id):
     for key in a[0]:
         assert np.array_equal(a[0][key], b[0][key]), key
     assert a[1:4] == b[1:4]
-    assert np.array_equal(again.unwrapped.problem.check_motions(env.unwrapped.problem.start[None], a[0]["observation"]
-                                                                .astype(float)[None]),
-                          env.unwrapped.problem.check_motions(env.unwrapped.problem.start[None], a[0]["observation"]
-                                                              .astype(float)[None]))
+    state = a[0]["observation"][: env.unwrapped.state_dim].astype(float)[None]   # the state leads `observation`
+    assert np.array_equal(again.unwrapped.problem.check_motions(env.unwrapped.problem.start[None], state),
+                          env.unwrapped.problem.check_motions(env.unwrapped.problem.start[None], state))
     # the generator state travelled too: the next drawn problem is the same
     assert again.reset()[0]["start"].tolist() == env.reset()[0]["start"].tolist()
 

@@ -82,7 +82,7 @@ def test_stay_leaves_the_state_unchanged_and_goes_on(env_id):
     before, obs, terminated, info = _collide(env)
     base = env.unwrapped
     assert np.array_equal(base.state, before) and not terminated
-    assert np.array_equal(obs["observation"], before.astype(np.float32))
+    assert np.array_equal(obs["observation"][: base.state_dim], before.astype(np.float32))  # the state leads it
     env.step(np.zeros(env.action_space.shape, dtype=np.float32))  # the episode goes on
     default = gym.make(env_id, max_episode_steps=1000)
     _, _, terminated, _ = _collide(default)
