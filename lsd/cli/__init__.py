@@ -33,7 +33,7 @@ COMMANDS = {
     "demo": ("lsd.cli.demo", "the main demo: shipped learned samplers vs uniform, table and plots"),
     "evaluate": ("lsd.cli.evaluate", "compare samplers on the same seeded problems (results.csv + plots)"),
     "reference": ("lsd.cli.reference", "reference costs of seeded problems (exact optimum or best of long runs)"),
-    "select": ("lsd.cli.select", "choose β and the latent size by validation planning (within 5% at N = 200)"),
+    "select": ("lsd.cli.select_recipe", "choose β and the latent size by validation planning (within 5% at N = 200)"),
     "experiment": ("lsd.cli.experiment", "run one of the paper's experiments: results, figures, claims table"),
     "rl": ("lsd.cli.rl", "the RL baseline: lsd rl train (stable-baselines3, safetensors policies)"),
 }

@@ -11,7 +11,7 @@ import pytest
 pytest.importorskip("torch")
 
 from lsd.cli import main  # noqa: E402
-from lsd.select import SELECTION_FILE, SelectConfig  # noqa: E402
+from lsd.recipe_selection import SELECTION_FILE, SelectConfig  # noqa: E402
 from planners.errors import InvalidInput  # noqa: E402
 
 ENV = "lsd/Geometric2D-v0"

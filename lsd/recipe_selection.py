@@ -25,7 +25,7 @@ on, nor may a dataset hold them). Everything resumes: a finished candidate model
 Example:
     >>> import tempfile, os
     >>> from lsd.generate import generate_dataset
-    >>> from lsd.select import SelectConfig, run_selection
+    >>> from lsd.recipe_selection import SelectConfig, run_selection
     >>> from wrappers.learning.config import TrainConfig
     >>> with tempfile.TemporaryDirectory() as d:
     ...     _ = generate_dataset(os.path.join(d, "data"), "lsd/Geometric2D-v0", 4, n_samples=300, runs=1,

@@ -9,7 +9,7 @@ each model's ``learned:0.5`` mixture and with uniform at N = ``--budget`` (FMT*)
 share of problems within 5% of uniform's cost at ``--large-budget`` (or of ``--reference FILE``,
 made by ``lsd reference``). Writes ``OUT/selection.json`` (every candidate's within-5% fraction, solved
 fraction and held-out loss, the chosen one and why) and ``OUT/chosen`` (a copy of the chosen model folder).
-Finished candidates and evaluated problems are kept: the same command resumes (see :mod:`lsd.select`).
+Finished candidates and evaluated problems are kept: the same command resumes (see :mod:`lsd.recipe_selection`).
 """
 
 from __future__ import annotations
@@ -84,7 +84,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args) -> int:
     apply_max_memory(args.max_memory)
-    from lsd.select import SELECTION_FILE, SelectConfig, run_selection  # needs torch (the learn extra)
+    from lsd.recipe_selection import SELECTION_FILE, SelectConfig, run_selection  # needs torch (the learn extra)
     from wrappers.learning.config import TrainConfig
 
     train = TrainConfig(steps=args.steps, batch_size=args.batch_size, lr=args.lr,
