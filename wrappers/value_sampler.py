@@ -4,7 +4,8 @@ A learned informed set: a free candidate s is kept when the critic's steps-to-go
 T(start → s) + T(s → goal) <= (1 + margin) · T(start → goal) + slack, i.e. the policy would
 reach s from the start and the goal from s in about the steps it takes from start to goal.
 Where the critic says the policy does not reach the goal from the start (T(start → goal)
-infinite), there is no route to be near and every candidate is kept: the sampler is uniform.
+infinite, or beyond ``horizon`` steps, where v = 1 − γ^T no longer tells a long route from none),
+there is no route to be near and every candidate is kept: the sampler is uniform.
 Candidates that keep being refused are made up with uniform samples (counted in
 ``shortfall``). The λ-mixture with uniform samples is built by the registry
 (``rl-value:λ``, :mod:`wrappers.samplers`).
@@ -81,17 +82,18 @@ class ValueSampler(Sampler):
         constants: the world's constant observation entries.
         rays: ``(directions, lo, hi, low, high)`` when the critic reads ``rays``.
         margin: the relative slack of the route test.
+        horizon: the longest start→goal estimate (steps) the route test is used for; beyond it, uniform.
         slack: its absolute slack, in steps.
         rng: seed or generator.
         tries: candidates drawn per requested sample before uniform ones make up the rest.
     """
 
     def __init__(self, problem, critic, constants: dict, rays=None, *, margin: float = 0.25, slack: float = 2.0,
-                 rng: RngLike = None, tries: int = 20):
+                 horizon: float = 60.0, rng: RngLike = None, tries: int = 20):
         super().__init__(rng)
         self.problem, self.critic, self.constants, self.rays = problem, critic, dict(constants), rays
         self.dim = problem.dim
-        self.margin, self.slack, self.tries = float(margin), float(slack), int(tries)
+        self.margin, self.slack, self.tries, self.horizon = float(margin), float(slack), int(tries), float(horizon)
         self.start = np.asarray(problem.start, np.float64).reshape(1, -1)
         self.goal = np.asarray(problem.goal.center, np.float64).reshape(1, -1)
         self._uniform = UniformSampler(problem, rng=self.rng)
@@ -108,12 +110,13 @@ class ValueSampler(Sampler):
         self.shortfall = 0
 
     def get_params(self) -> dict:
-        return {"type": "ValueSampler", "margin": self.margin, "slack": self.slack, "tries": self.tries}
+        return {"type": "ValueSampler", "margin": self.margin, "slack": self.slack, "horizon": self.horizon,
+                "tries": self.tries}
 
     def keep(self, candidates) -> np.ndarray:
         """Whether each candidate (n, d) passes the route test (all, where the start→goal route is unknown)."""
         candidates = np.atleast_2d(candidates)
-        if not np.isfinite(self.route):
+        if not self.route <= self.horizon:
             return np.ones(len(candidates), bool)
         n = len(candidates)
         states = np.concatenate([np.repeat(self.start, n, axis=0), candidates])  # start -> s, then s -> goal

@@ -80,6 +80,8 @@ def test_kept_candidates_pass_the_route_test_and_an_unknown_route_is_uniform():
     assert sampler.acceptance_rate < 0.5  # most uniform candidates lie off the route
     blind = ValueSampler(problem, _Euclid(reach=0.5), {}, rng=0)  # the start -> goal route is unknown: all kept
     assert not np.isfinite(blind.route) and blind.keep(np.random.default_rng(1).uniform(size=(50, 2))).all()
+    far = ValueSampler(problem, _Euclid(), {}, rng=0, horizon=22.0)  # route 22.6 steps: beyond the horizon
+    assert far.route > 22.0 and far.keep(np.random.default_rng(1).uniform(size=(50, 2))).all()
     tight = ValueSampler(problem, _Euclid(), {}, rng=0, margin=-0.5, slack=0.0, tries=3)  # nothing passes
     out = tight.sample(20)
     assert out.shape == (20, 2) and tight.shortfall == 20 and problem.is_valid(out).all()
