@@ -44,7 +44,7 @@ from typing import Any
 from planners.core.validation import positive_int
 from planners.errors import InvalidInput, LsdError, MissingDependency
 
-__all__ = ["JobInterrupted", "JobRunner", "WorkerFailed"]
+__all__ = ["JobInterrupted", "JobRunner", "WorkerFailed", "interruption_behind"]
 
 #: seconds a terminated worker gets before it is killed
 _TERMINATE_GRACE_S = 2.0
@@ -80,6 +80,35 @@ class JobInterrupted(KeyboardInterrupt):
 
     def __reduce__(self):
         return (type(self), (self.signum, self.detail))
+
+
+def interruption_behind(err: BaseException) -> JobInterrupted | None:
+    """The :class:`JobInterrupted` an exception was raised from, if any (following ``__cause__`` and ``__context__``).
+
+    The signal handler raises wherever the main thread is; inside compiled code (a numba dispatcher,
+    a C extension calling back into Python) the interruption comes back wrapped, e.g. as a
+    ``SystemError`` "returned a result with an exception set", and must still stop the job cleanly.
+
+    Example:
+        >>> import signal
+        >>> try:
+        ...     try:
+        ...         raise JobInterrupted(signal.SIGTERM)
+        ...     except JobInterrupted as stop:
+        ...         raise SystemError("returned a result with an exception set") from stop
+        ... except SystemError as err:
+        ...     interruption_behind(err).signal_name
+        'SIGTERM'
+        >>> interruption_behind(ValueError("no")) is None
+        True
+    """
+    seen = set()
+    while err is not None and id(err) not in seen:
+        if isinstance(err, JobInterrupted):
+            return err
+        seen.add(id(err))
+        err = err.__cause__ or err.__context__
+    return None
 
 
 class WorkerFailed(LsdError, RuntimeError):
@@ -297,11 +326,19 @@ class JobRunner:
                    desc=self.desc or None, disable=not self.progress or not tasks, file=sys.stderr, smoothing=0.05)
         try:
             with _signals_raise():
-                for result in self._results(fn, tasks):
-                    bar.update(1)
-                    if postfix is not None:
-                        bar.set_postfix(postfix(result), refresh=False)
-                    yield result
+                try:
+                    for result in self._results(fn, tasks):
+                        bar.update(1)
+                        if postfix is not None:
+                            bar.set_postfix(postfix(result), refresh=False)
+                        yield result
+                except JobInterrupted:
+                    raise
+                except BaseException as err:
+                    stop = interruption_behind(err)
+                    if stop is None:
+                        raise
+                    raise stop from err
         finally:
             bar.close()
 

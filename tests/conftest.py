@@ -24,6 +24,7 @@ from planners.core import box_world_problem
 SERIAL_TESTS = (
     # signals: the job stops within seconds, and the signal must land between its first and last part
     "tests/faults/test_signals.py::*",
+    "tests/lsd/test_jobs_interruption.py::test_a_real_signal_wrapped_on_its_way_out_stops_the_job_as_an_interruption",
     "tests/lsd/test_reference.py::test_ctrl_c_keeps_finished_problems_and_the_same_command_resumes_without_repeating_them",
     "tests/lsd/test_rl_checkpoint.py::test_signals_wait_for_a_commit_then_arrive",
     "tests/lsd/test_rl_checkpoint.py::test_ctrl_c_at_a_checkpoint_then_resume_keeps_every_validation_row",
