@@ -77,7 +77,7 @@ import numpy as np
 from lsd_envs.worlds.double_integrator import json_array, json_number
 from lsd_envs.worlds.json_numbers import is_json_number
 from planners.core import budget
-from planners.core.goal import GoalRegion
+from planners.core.goal import GoalRegion, first_accepted
 from planners.core.motion import MotionValidator
 from planners.core.problem import PlanningProblem
 from planners.core.space import BoxStateSpace
@@ -454,15 +454,8 @@ class LaneChangeSpec:
         goal = self.goal_region(center=np.zeros(STATE_DIM))
         lo, hi = goal._box()
         check = self.motion_state_check()
-        found, have = [], 0
-        for _ in range(GOAL_TRIES):
-            cand = lo + rng.random((GOAL_DRAWS, STATE_DIM)) * (hi - lo)
-            cand = cand[check(cand)]
-            found.append(cand)
-            have += len(cand)
-            if have >= k:
-                return np.concatenate(found)[:k]
-        return None
+        return first_accepted(lambda: lo + rng.random((GOAL_DRAWS, STATE_DIM)) * (hi - lo),
+                              lambda cand: cand[check(cand)], k, GOAL_TRIES)
 
     def check_goal_states(self, path: str | None = None) -> None:
         """Refuse ``goal_states`` outside the goal region (:class:`ProblemFileError` naming it)."""

@@ -81,7 +81,7 @@ import numpy as np
 from lsd_envs.arms import JOINT_LIMIT, STATE_DIM, ArmGeometry, ArmsValidity
 from lsd_envs.worlds.double_integrator import MIN_RESOLUTION, json_array, json_number
 from planners.core.geometry import point_box_distances
-from planners.core.goal import GoalRegion
+from planners.core.goal import GoalRegion, first_accepted
 from planners.core.motion import DiscreteMotionValidator, velocity_in_bounds
 from planners.core.problem import PlanningProblem
 from planners.core.space import BoxStateSpace
@@ -326,17 +326,12 @@ class SpacecraftSpec:
         """
         goal = self.grip_goal(center=np.zeros(STATE_DIM))
         bounds = spacecraft_bounds()
-        found: list[np.ndarray] = []
-        have = 0
-        for _ in range(GOAL_TRIES):
-            cand = goal.sample(GOAL_DRAWS, rng=rng)
+
+        def keep(cand):
             cand = cand[np.all((cand >= bounds[0]) & (cand <= bounds[1]), axis=1)]
-            cand = cand[motion_validity(cand)] if len(cand) else cand
-            found.append(cand)
-            have += len(cand)
-            if have >= k:
-                return np.concatenate(found)[:k]
-        return None
+            return cand[motion_validity(cand)] if len(cand) else cand
+
+        return first_accepted(lambda: goal.sample(GOAL_DRAWS, rng=rng), keep, k, GOAL_TRIES)
 
     def check_goal_states(self, path: str | None = None) -> None:
         """Refuse ``goal_states`` outside the bounds or the grip region (:class:`ProblemFileError` naming it)."""

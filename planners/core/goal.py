@@ -19,6 +19,29 @@ from planners.core.validation import RngLike, as_generator, as_state, positive
 from planners.errors import InvalidInput
 
 
+def first_accepted(draw, keep, k: int, tries: int) -> np.ndarray | None:
+    """The first ``k`` states that ``keep`` leaves of batches from ``draw()``, (k, d); None when ``tries`` batches give fewer.
+
+    ``draw()`` returns one batch (m, d); ``keep(batch)`` returns the rows it accepts, in order. The anchor
+    (goal) states of a world are drawn this way, from the world's own stream.
+
+    Example:
+        >>> rng = np.random.default_rng(0)
+        >>> first_accepted(lambda: rng.random((8, 2)), lambda b: b[b[:, 0] < 0.5], k=3, tries=4).shape
+        (3, 2)
+        >>> first_accepted(lambda: rng.random((8, 2)), lambda b: b[:0], k=1, tries=2) is None
+        True
+    """
+    found, have = [], 0
+    for _ in range(tries):
+        batch = keep(draw())
+        found.append(batch)
+        have += len(batch)
+        if have >= k:
+            return np.concatenate(found)[:k]
+    return None
+
+
 class GoalRegion(ABC):
     """A set of goal states with a representative ``center`` state."""
 
