@@ -40,6 +40,10 @@ dependent sample sets of ``k`` states (``dependent=k``, ``phases="spread"``) the
 k-th of the plan, the sets' offsets spread evenly (``S = 1``: ``(2i + 1) / (2k)``, e.g.
 1/6, 1/2, 5/6 for k = 3). The sets follow one another, so any ``k`` consecutive
 states hold one state of each k-th of the plan (the windows ``lsd train --dependent k`` makes).
+*Bottleneck targets* (``phases="bottleneck"``, single states only) keep the ``K`` of
+``BOTTLENECK_CANDIDATES · K`` evenly placed candidates (ends included) with the least
+clearance (:func:`lsd.clearance.state_clearance`; ties: the earlier phase), in phase
+order: the states a plan squeezes through, as LEGO and Critical PRM train on.
 Phases are fractions of arc length or of time, as follows:
 
 * straight-line problems (``connection.straight``): evenly in arc length along
@@ -68,6 +72,7 @@ import time
 
 import numpy as np
 
+from lsd.clearance import state_clearance
 from lsd.sampling import sampler_for_env
 from lsd.seeding import demonstration_run_seed
 from lsd_envs.nontrivial import direct_connection_free
@@ -77,14 +82,17 @@ from planners.core.validation import positive_int
 from planners.errors import InvalidInput, SamplerExhausted
 from planners.registry import planner_class
 
-__all__ = ["DEFAULT_RUNS", "DEFAULT_SAMPLES", "DEFAULT_STATES", "PHASES", "demonstration_states", "solve_demonstration",
-           "spread_phases"]
+__all__ = ["BOTTLENECK_CANDIDATES", "DEFAULT_RUNS", "DEFAULT_SAMPLES", "DEFAULT_STATES", "PHASES", "demonstration_states",
+           "solve_demonstration", "spread_phases"]
 
 DEFAULT_SAMPLES = 4000
 DEFAULT_RUNS = 3
 DEFAULT_STATES = 50
-#: how states are placed along a plan: ``even`` (ends included) or ``spread`` (dependent sets, see the module docstring)
-PHASES = ("even", "spread")
+#: how states are placed along a plan: ``even`` (ends included), ``spread`` (dependent sets) or ``bottleneck`` (the
+#: least-clearance candidates), see the module docstring
+PHASES = ("even", "spread", "bottleneck")
+#: candidates per kept state for ``phases="bottleneck"``
+BOTTLENECK_CANDIDATES = 4
 
 # ---------------------------------------------------------------------------------------------
 # States along a solution
@@ -113,15 +121,21 @@ def spread_phases(k: int, sets: int = 1) -> np.ndarray:
 
 
 def placed_phases(k: int, phases: str = "even", dependent: int = 1) -> np.ndarray:
-    """The phases of the ``k`` states stored per plan (see the module docstring).
+    """The phases of the ``k`` states stored per plan (see the module docstring); for ``bottleneck``, the candidates'.
 
     Raises:
-        InvalidInput: an unknown ``phases``, or ``spread`` with ``k`` not a multiple of ``dependent``.
+        InvalidInput: an unknown ``phases``, ``spread`` with ``k`` not a multiple of ``dependent``, or
+            ``bottleneck`` with ``dependent`` > 1.
     """
     if phases not in PHASES:
         raise InvalidInput("phases", f"one of {list(PHASES)}", phases)
     if phases == "even":
         return _phases(k)
+    if phases == "bottleneck":
+        if dependent != 1:
+            raise InvalidInput("phases", "even or spread for dependent sets (bottleneck keeps single states)",
+                               phases)
+        return _phases(BOTTLENECK_CANDIDATES * k)
     if k % dependent:
         raise InvalidInput("states_per_problem", f"a multiple of dependent ({dependent}) for spread phases", k)
     return spread_phases(dependent, k // dependent)
@@ -156,7 +170,8 @@ def demonstration_states(problem, path, k: int, phases: str = "even",
         problem: the :class:`~planners.core.problem.PlanningProblem` the path solves.
         path: waypoints, shape (m, d), m >= 1.
         k: number of states (>= 1).
-        phases: ``"even"`` or ``"spread"`` (sets of ``dependent`` states; ``k`` a multiple of it).
+        phases: ``"even"``, ``"spread"`` (sets of ``dependent`` states; ``k`` a multiple of it) or
+            ``"bottleneck"`` (the ``k`` least-clearance of the candidates).
         dependent: states per dependent set.
 
     Returns:
@@ -176,6 +191,16 @@ def demonstration_states(problem, path, k: int, phases: str = "even",
     if path.ndim != 2 or path.shape[0] < 1 or path.shape[1] != problem.dim:
         raise InvalidInput("path", f"waypoints of shape (m, {problem.dim}), m >= 1", f"shape {path.shape}")
     phase = placed_phases(k, phases, positive_int(dependent, "dependent"))
+    states, phase, spacing = _states_at(problem, path, phase)
+    if phases == "bottleneck":
+        keep = np.sort(np.argsort(state_clearance(problem, states), kind="stable")[:k])
+        states, phase = states[keep], phase[keep]
+    return states, phase, spacing
+
+
+def _states_at(problem, path: np.ndarray, phase: np.ndarray) -> tuple[np.ndarray, np.ndarray, str]:
+    """The states at ``phase`` along ``path`` and the spacing used (:func:`demonstration_states`)."""
+    k = phase.size
     conn = problem.connection
     if path.shape[0] == 1:
         return np.repeat(path, k, axis=0), phase, "arc_length"

@@ -63,7 +63,15 @@ from lsd.dataset_format import (
     write_manifest,
     write_shard,
 )
-from lsd.demonstrations import DEFAULT_RUNS, DEFAULT_SAMPLES, DEFAULT_STATES, PHASES, placed_phases, solve_demonstration
+from lsd.demonstrations import (
+    BOTTLENECK_CANDIDATES,
+    DEFAULT_RUNS,
+    DEFAULT_SAMPLES,
+    DEFAULT_STATES,
+    PHASES,
+    placed_phases,
+    solve_demonstration,
+)
 from lsd.directory_lock import DirectoryLock
 from lsd.jobs import JobInterrupted, JobRunner
 from lsd.outputs import check_output_dir
@@ -113,9 +121,11 @@ class GenerateConfig:
             manifest records the model's sha256.
         model: the model folder a learned sampler needs (``lsd train --out``).
         dependent: states per dependent sample set (``lsd train --dependent``), recorded in the manifest.
-        phases: where the states lie along each plan: ``"even"`` (ends included) or ``"spread"`` (sets of
+        phases: where the states lie along each plan: ``"even"`` (ends included), ``"spread"`` (sets of
             ``dependent`` states, one in each ``dependent``-th of the plan:
-            :func:`lsd.demonstrations.spread_phases`; ``states_per_problem`` a multiple of ``dependent``).
+            :func:`lsd.demonstrations.spread_phases`; ``states_per_problem`` a multiple of ``dependent``) or
+            ``"bottleneck"`` (bottleneck targets: the ``states_per_problem`` least-clearance states of
+            :data:`~lsd.demonstrations.BOTTLENECK_CANDIDATES` times as many even ones; planned sources only).
         source: ``"planner"`` (default), ``"drivers"`` or ``"highd"`` (module docstring; lane-change envs only,
             no sampler, model or planner options, one run).
         highd_dir: the highD folder ``source="highd"`` reads (``n_problems`` None: every accepted pair).
@@ -188,6 +198,9 @@ class GenerateConfig:
         if self.model is not None:
             self.model = str(self.model)
         if self.source in ("drivers", "highd"):
+            if self.phases == "bottleneck":
+                raise InvalidInput("phases", f"even or spread for source '{self.source}' (bottleneck targets are "
+                                   "chosen along planned solutions)", self.phases)
             if not ENVS[self.env_id].entry_point_text.startswith("lsd_envs.envs.lane_change:"):
                 raise InvalidInput("env_id", f"a lane-change env for source '{self.source}' (its demonstrations are "
                                    "two cars changing lanes)", self.env_id)
@@ -351,7 +364,10 @@ def _generate(config: GenerateConfig, directory: Path, settings: dict, first, pr
             k = settings["dependent"]
             manifest["recipe"] += (f"; dependent sets of {k} states, phases {settings['phases']}"
                                    + (f": set j of S at (i + (j + 1/2) / S) / {k}, i < {k} (S = "
-                                      f"{config.states_per_problem // k})" if settings["phases"] == "spread" else ""))
+                                      f"{config.states_per_problem // k})" if settings["phases"] == "spread" else "")
+                                   + (f": the {config.states_per_problem} least-clearance (lsd.clearance) of "
+                                      f"{BOTTLENECK_CANDIDATES * config.states_per_problem} even candidates, in phase "
+                                      "order" if settings["phases"] == "bottleneck" else ""))
         if config.source == "drivers":
             placement = (f"dependent sets of {settings['dependent']} states, phases {settings['phases']}"
                          if "phases" in settings else "even phases, ends included")

@@ -61,8 +61,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--dependent", type=int, default=1, metavar="K",
                         help="states per dependent sample set (lsd train --dependent K), recorded in the manifest")
     parser.add_argument("--phases", default=PHASES[0], choices=PHASES,
-                        help="where states lie along a plan: even (default; ends included) or spread (sets of "
-                             "--dependent states at (2i+1)/(2K), e.g. 1/6, 1/2, 5/6 for K = 3)")
+                        help="where states lie along a plan: even (default; ends included), spread (sets of "
+                             "--dependent states at (2i+1)/(2K), e.g. 1/6, 1/2, 5/6 for K = 3) or bottleneck "
+                             "(bottleneck targets: the K least-clearance of 4K even candidates)")
     parser.add_argument("--shard-size", type=int, default=DEFAULT_SHARD_SIZE,
                         help=f"problems per shard (default {DEFAULT_SHARD_SIZE})")
     parser.add_argument("--env-kwargs", default="{}", metavar="JSON", help="keyword arguments for gym.make, as JSON")
