@@ -2,7 +2,8 @@
 
 ``lsd rl train --env ID --algo sac|tqc|ppo --steps N --out DIR [--her] [--env-kwargs JSON]
 [--reward sparse|dense|geodesic|cost] [--rays K] [--gamma G] [--goal-frame] [--frame-stack K]
-[--vec-env dummy|batched] [--n-envs K] [--seed S] [--device auto|cpu|cuda] [--resume]``
+[--vec-env dummy|batched] [--curriculum START:STEPS] [--n-envs K] [--seed S] [--device auto|cpu|cuda]
+[--resume]``
 (``--reward`` and ``--rays`` set those env options, ``--gamma`` the learner's γ and so the
 shaping's; a flag and ``--env-kwargs``/``--algo-kwargs`` naming the same key differently is
 refused) writes ``DIR/policy.safetensors``
@@ -17,6 +18,7 @@ import argparse
 
 from lsd.cli.common import json_object
 from lsd.rl.config import ALGOS, VEC_ENVS, RLConfig
+from lsd.rl.curriculum import parse_curriculum
 from lsd.rl.envs import DEFAULT_ENV_KWARGS
 from lsd_envs.envs.base import REWARD_TYPES
 from planners.errors import InvalidInput
@@ -55,6 +57,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     train.add_argument("--frame-stack", type=int, default=1, help="observe the last K frames (default 1)")
     train.add_argument("--vec-env", default="dummy", choices=list(VEC_ENVS),
                        help="dummy (default) or batched (all envs in one numpy step; 2-D box worlds only)")
+    train.add_argument("--curriculum", default=None, metavar="START:STEPS",
+                       help="near goals first: problems whose start-goal distance exceeds START (a fraction of the "
+                            "goal space's diameter) are redrawn, the limit growing linearly to every problem at "
+                            "STEPS training steps (START:STEPS:MAX_DRAWS sets the draws per reset, default 50); "
+                            "validation always uses every problem")
     train.add_argument("--n-envs", type=int, default=None, help="parallel envs (default 1; ppo 8)")
     train.add_argument("--seed", type=int, default=0, help="seed (default 0)")
     train.add_argument("--device", default="cpu", choices=["auto", "cpu", "cuda"], help="torch device (default cpu)")
@@ -91,7 +98,8 @@ def run(args) -> int:
                       obs_keys=[k.strip() for k in args.obs_keys.split(",") if k.strip()] if args.obs_keys else None,
                       n_envs=args.n_envs, seed=args.seed, device=args.device, eval_every=args.eval_every,
                       eval_episodes=args.eval_episodes, algo_kwargs=algo_kwargs, goal_frame=args.goal_frame,
-                      frame_stack=args.frame_stack, vec_env=args.vec_env)
+                      frame_stack=args.frame_stack, vec_env=args.vec_env,
+                      curriculum=None if args.curriculum is None else parse_curriculum(args.curriculum).record())
     summary = train_policy(config, progress=not args.quiet, resume=args.resume)
     best = summary["best"] or {}
     print(f"{summary['steps']} steps in {summary['wall_s']:.0f} s; best validation success "

@@ -33,6 +33,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from lsd.rl.curriculum import Curriculum
 from lsd.rl.envs import DEFAULT_ENV_KWARGS, default_obs_keys, make_rl_env
 from lsd_envs.registration import ENVS
 from planners.core import memory
@@ -139,6 +140,8 @@ class RLConfig:
         frame_stack: the policy reads the last ``frame_stack`` values of ``observation``, ``rays`` and
             ``goal_polar`` (:class:`wrappers.rl_observations.StackFrames`; 1: no stacking).
         vec_env: one of :data:`VEC_ENVS`.
+        curriculum: a start–goal distance curriculum for training (:mod:`lsd.rl.curriculum`):
+            ``{"start": fraction, "steps": n}`` (and optionally ``"max_draws"``), or None (off).
     """
 
     env_id: str
@@ -158,6 +161,7 @@ class RLConfig:
     goal_frame: bool = False
     frame_stack: int = 1
     vec_env: str = "dummy"
+    curriculum: dict | None = None
 
     def __post_init__(self) -> None:
         if self.env_id not in ENVS:
@@ -203,6 +207,8 @@ class RLConfig:
             if not is_box_world(self.env_id):
                 raise InvalidInput("vec_env", f"'dummy' for {self.env_id} (the batched env steps the 2-D box "
                                    "worlds only: lsd/Geometric2D-v0, -v1, lsd/NarrowGap2D-v0)", self.vec_env)
+        if self.curriculum is not None:
+            self.curriculum = self.training_curriculum().record()
         self.obs_keys = list(self.obs_keys or default_obs_keys(self.env_id, self.env_kwargs, self.goal_frame))
         if self.n_envs is None:
             self.n_envs = 8 if self.algo == "ppo" else 1
@@ -267,6 +273,22 @@ class RLConfig:
         step = batch * (2 * (2 * obs_size + action_size + 3) + 3 * n_nets * (sum(widths) + obs_size + action_size))
         return 4.0 * (buffer + 4 * nets + step)  # weights, gradients and Adam's two moments
 
+    def training_curriculum(self) -> Curriculum | None:
+        """:attr:`curriculum` as a :class:`~lsd.rl.curriculum.Curriculum` (None: off).
+
+        Raises:
+            InvalidInput: not a dict of ``start``, ``steps`` and optionally ``max_draws``, or out of range.
+        """
+        if self.curriculum is None:
+            return None
+        if isinstance(self.curriculum, Curriculum):
+            return self.curriculum
+        keys = {"start", "steps", "max_draws"}
+        if not isinstance(self.curriculum, dict) or not {"start", "steps"} <= set(self.curriculum) <= keys:
+            raise InvalidInput("curriculum", 'a dict {"start": fraction, "steps": n} (optionally "max_draws")',
+                               self.curriculum)
+        return Curriculum(**self.curriculum)
+
     def observation_wrappers(self) -> dict:
         """The :func:`lsd.rl.envs.make_rl_env` options that build the observation (``goal_frame``, ``frame_stack``)."""
         return {"goal_frame": self.goal_frame, "frame_stack": int(self.frame_stack)}
@@ -278,7 +300,7 @@ class RLConfig:
     def record(self) -> dict:
         """What defines the run (``run.json``): everything but where and how fast."""
         out = {k: v for k, v in asdict(self).items() if k not in ("out", "device", "torch_threads")}
-        for key, default in (("goal_frame", False), ("frame_stack", 1), ("vec_env", "dummy")):
+        for key, default in (("goal_frame", False), ("frame_stack", 1), ("vec_env", "dummy"), ("curriculum", None)):
             if out[key] == default:  # a run made before these options reads the same
                 del out[key]
         out["hyperparameters"] = self.hyperparameters()

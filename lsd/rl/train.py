@@ -53,6 +53,7 @@ from lsd.directory_lock import DirectoryLock
 from lsd.jobs import JobInterrupted
 from lsd.rl.checkpoint import BEST, BEST_STAGING, LATEST, latest_checkpoint, load_checkpoint, write_checkpoint
 from lsd.rl.config import ALGOS, VALIDATION_FIRST_SEED, RLConfig
+from lsd.rl.curriculum import CurriculumSchedule, StartGoalCurriculum
 from lsd.rl.envs import make_rl_env
 from lsd.rl.policy import CONFIG_FILE, POLICY_FILE, Policy, load_policy, save_policy
 from lsd.rl.rollout import rollout
@@ -79,7 +80,7 @@ def _algo_class(algo: str):
         raise MissingDependency(getattr(err, "name", None) or ALGOS[algo], "rl", f"lsd rl train --algo {algo}") from None
 
 
-def _make_vec_env(config: RLConfig):
+def _make_vec_env(config: RLConfig, schedule: CurriculumSchedule | None = None):
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv
 
@@ -87,13 +88,15 @@ def _make_vec_env(config: RLConfig):
     if config.vec_env == "batched":
         from lsd.rl.vector_env import make_batched_env
 
-        venv = make_batched_env(config.n_envs, config.env_id, config.env_kwargs, config.obs_keys, **options)
+        venv = make_batched_env(config.n_envs, config.env_id, config.env_kwargs, config.obs_keys, **options,
+                                curriculum=schedule)
         venv.seed(config.seed)
         return venv
 
     def factory(i):
         def make():
-            env = Monitor(make_rl_env(config.env_id, config.env_kwargs, config.obs_keys, **options))
+            env = make_rl_env(config.env_id, config.env_kwargs, config.obs_keys, **options)
+            env = Monitor(env if schedule is None else StartGoalCurriculum(env, schedule))
             env.reset(seed=config.seed + i)
             return env
         return make
@@ -101,14 +104,15 @@ def _make_vec_env(config: RLConfig):
     return DummyVecEnv([factory(i) for i in range(config.n_envs)])
 
 
-def new_model(config: RLConfig):
+def new_model(config: RLConfig, schedule: CurriculumSchedule | None = None):
     """A fresh stable-baselines3 model for ``config`` on its vector env: ``(model, vec_normalize or None)``.
 
     PPO trains on normalised observations and rewards (a ``VecNormalize``, returned
     second so its statistics can be exported and checkpointed); SAC and TQC on the
-    raw env, with ``HerReplayBuffer`` when ``config.her``.
+    raw env, with ``HerReplayBuffer`` when ``config.her``. With ``schedule`` (the run's
+    :class:`~lsd.rl.curriculum.CurriculumSchedule`) every env's resets follow it.
     """
-    env = _make_vec_env(config)
+    env = _make_vec_env(config, schedule)
     cls = _algo_class(config.algo)
     hp = config.hyperparameters()
     policy_kwargs = {"net_arch": list(hp.pop("net_arch"))}
@@ -270,6 +274,18 @@ class _Progress:
         return _Cb()
 
 
+def _follow(schedule: CurriculumSchedule):
+    """An SB3 callback keeping ``schedule.steps_done`` at the model's step count."""
+    from stable_baselines3.common.callbacks import BaseCallback
+
+    class _Cb(BaseCallback):
+        def _on_step(self) -> bool:
+            schedule.steps_done = int(self.model.num_timesteps)
+            return True
+
+    return _Cb()
+
+
 def train_policy(config: RLConfig, progress: bool = True, resume: bool = False) -> dict:
     """Train (or resume) a policy into ``config.out``; returns ``{"steps", "wall_s", "curve", "best"}``.
 
@@ -326,7 +342,9 @@ def _train(config: RLConfig, out: Path, progress: bool, resume: bool) -> dict:
             raise InvalidInput("out", f"a folder of the same run (see {run_path})", str(out))
     checkpoint = latest_checkpoint(ckpt) if resume else None  # refuses old pickled checkpoints before any work
     write_json_atomic(run_path, record)
-    model, vec_norm = new_model(config)
+    curriculum = config.training_curriculum()
+    schedule = None if curriculum is None else CurriculumSchedule(curriculum)
+    model, vec_norm = new_model(config, schedule)
     title = f"{config.env_id} {config.algo}" + ("+HER" if config.her else "")
     curve, best, best_policy = [], None, None
     if checkpoint is not None:
@@ -370,6 +388,8 @@ def _train(config: RLConfig, out: Path, progress: bool, resume: bool) -> dict:
                             "selection": f"best validation success on seeds {VALIDATION_FIRST_SEED}+ "
                                          f"({config.eval_episodes} problems) among the evaluations every "
                                          f"{config.eval_every} steps", **part}
+                    if config.curriculum is not None:
+                        meta["curriculum"] = config.curriculum
                     scores = validate(Policy(weights, meta), config.env_id, config.eval_episodes)
                     row = {"steps": int(model.num_timesteps), "wall_s": round(wall, 1), **scores}
                     with _signals_deferred():  # the row, the best so far and the model state take effect together
@@ -382,7 +402,10 @@ def _train(config: RLConfig, out: Path, progress: bool, resume: bool) -> dict:
                     break
                 chunk = min(config.eval_every - model.num_timesteps % config.eval_every,
                             config.steps - model.num_timesteps)
-                model.learn(chunk, reset_num_timesteps=False, callback=bar.callback(), progress_bar=False)
+                if schedule is not None:  # resets before the first step (a resumed run's too) read the steps done
+                    schedule.steps_done = int(model.num_timesteps)
+                callbacks = [bar.callback()] if schedule is None else [bar.callback(), _follow(schedule)]
+                model.learn(chunk, reset_num_timesteps=False, callback=callbacks, progress_bar=False)
     except KeyboardInterrupt as stop:
         with _signals_deferred():
             commit()

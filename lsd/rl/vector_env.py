@@ -39,10 +39,13 @@ Example:
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv, VecEnvWrapper
 
 from lsd.rl import _ray_kernel
+from lsd.rl.curriculum import CurriculumSchedule, draw_within
 from lsd.rl.envs import DEFAULT_ENV_KWARGS, default_obs_keys, make_rl_env
 from lsd_envs.envs.geometric import GeometricEnv
 from lsd_envs.registration import ENVS, make_env
@@ -93,7 +96,7 @@ class BoxWorldVecEnv(VecEnv):
     """
 
     def __init__(self, n_envs: int, env_id: str = "lsd/Geometric2D-v0", env_kwargs: dict | None = None,
-                 obs_keys=None):
+                 obs_keys=None, curriculum: CurriculumSchedule | None = None):
         if isinstance(n_envs, bool) or not isinstance(n_envs, (int, np.integer)) or n_envs < 1:
             raise InvalidInput("n_envs", "an integer >= 1", n_envs)
         kwargs = dict(DEFAULT_ENV_KWARGS if env_kwargs is None else env_kwargs)
@@ -124,11 +127,18 @@ class BoxWorldVecEnv(VecEnv):
         self.graphs: list = [None] * n
         self.nodes: np.ndarray | None = None
         self._actions: np.ndarray | None = None
+        if curriculum is not None and not isinstance(curriculum, CurriculumSchedule):
+            raise InvalidInput("curriculum", "a CurriculumSchedule or None", curriculum)
+        self.curriculum = curriculum
+        self._curriculum_rngs: list[np.random.Generator | None] = [None] * n
 
     # --- slots ---------------------------------------------------------------------------------
     def _reset_slot(self, i: int, seed=None, options=None) -> None:
         env = self.envs[i]
-        obs, _ = env.reset(seed=seed, options=options)
+        if self.curriculum is None:
+            obs, _ = env.reset(seed=seed, options=options)
+        else:
+            obs = self._reset_within(i, seed, options)
         problem = env.problem
         self.state[i] = env.state
         self.lo[i], self.hi[i] = problem.boxes.lo, problem.boxes.hi
@@ -143,6 +153,23 @@ class BoxWorldVecEnv(VecEnv):
                 self._pack_slot(i)
             else:
                 self._pack_graphs()
+
+    def _reset_within(self, i: int, seed, options) -> dict:
+        """Reset slot ``i`` to a problem within the curriculum's start–goal limit
+        (:func:`lsd.rl.curriculum.draw_within`, the slot's own seeded draws)."""
+        env = self.envs[i]
+        if seed is not None or self._curriculum_rngs[i] is None:
+            self._curriculum_rngs[i] = np.random.default_rng(seed if seed is not None else int(
+                env.np_random.integers(2**63)))
+        last: dict = {}
+
+        def reset_to(candidate: int) -> float:
+            last["obs"] = env.reset(seed=candidate, options=options)[0]
+            return float(np.linalg.norm(np.asarray(env.state, np.float64) - env.problem.goal.center))
+
+        draw_within(reset_to, self.curriculum.limit(math.sqrt(2.0)), self._curriculum_rngs[i],
+                    self.curriculum.curriculum.max_draws)
+        return last["obs"]
 
     def _pack_slot(self, i: int) -> None:
         g = self.graphs[i]
@@ -370,14 +397,14 @@ class VecRLObservations(VecEnvWrapper):
 
 
 def make_batched_env(n_envs: int, env_id: str, env_kwargs: dict | None, obs_keys, goal_frame: bool = False,
-                     frame_stack: int = 1) -> VecEnv:
+                     frame_stack: int = 1, curriculum: CurriculumSchedule | None = None) -> VecEnv:
     """A :class:`BoxWorldVecEnv` of ``n_envs`` slots returning what ``make_rl_env(env_id, env_kwargs, obs_keys,
-    goal_frame=..., frame_stack=...)`` returns, for every slot at once."""
+    goal_frame=..., frame_stack=...)`` returns, for every slot at once (its resets under ``curriculum``)."""
     kwargs = dict(DEFAULT_ENV_KWARGS if env_kwargs is None else env_kwargs)
     keys = list(obs_keys or default_obs_keys(env_id, kwargs, goal_frame))
     if not goal_frame and frame_stack == 1:
-        return BoxWorldVecEnv(n_envs, env_id, kwargs, keys)
+        return BoxWorldVecEnv(n_envs, env_id, kwargs, keys, curriculum)
     inner = [k for k in keys if k != "goal_polar"]
     inner += [k for k in ("observation", "desired_goal") if goal_frame and k not in inner]
-    return VecRLObservations(BoxWorldVecEnv(n_envs, env_id, kwargs, inner), env_id, kwargs, keys, goal_frame,
+    return VecRLObservations(BoxWorldVecEnv(n_envs, env_id, kwargs, inner, curriculum), env_id, kwargs, keys, goal_frame,
                              frame_stack)
