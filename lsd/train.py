@@ -20,7 +20,10 @@ their union: the held-out problems are then the highest ``val_fraction`` of the
 seeds any of them holds, with their rows from every dataset, so no held-out
 problem is trained on under another dataset's name. ``early_stopping=P`` stops
 once the held-out loss has not improved for ``P`` logged evaluations and keeps
-the best evaluation's weights.
+the best evaluation's weights. ``condition="boxes"`` conditions on the exact obstacles: the grid at the end of
+the env's conditioning vector is replaced by the problem's boxes as a padded set (:mod:`lsd.box_conditions`),
+encoded by a DeepSets encoder; the model records it (``metadata.condition``) and builds it from each
+problem at planning time (:mod:`wrappers.obstacle_sets`).
 
 Example:
     >>> import tempfile, os
@@ -45,6 +48,7 @@ from pathlib import Path
 
 import numpy as np
 
+from lsd.box_conditions import box_condition_rows
 from lsd.dataset_format import MANIFEST, load_dataset, read_manifest
 from lsd.directory_lock import DirectoryLock
 from lsd.learning_curve import plot_learning_curve
@@ -56,6 +60,7 @@ from planners.core.validation import positive_int
 from planners.errors import DatasetError, InvalidInput
 from wrappers.learning.dependent import stack_dependent
 from wrappers.learning.training import TrainConfig, TrainResult, train_cvae
+from wrappers.obstacle_sets import CONDITIONS
 
 __all__ = ["CURVE_FILE", "VAL_SPLIT", "default_recon_weights", "dependent_rows", "train_model", "union_of_datasets"]
 
@@ -136,7 +141,7 @@ def default_recon_weights(problem, d: int, dependent: int) -> tuple[float, ...]:
 
 
 def train_model(env_id: str | None, data, out, *, dependent: int = 1, recon_weights="auto", grid_cnn: bool = False,
-                progress: bool = True, **train_settings) -> TrainResult:
+                progress: bool = True, condition: str = "vector", **train_settings) -> TrainResult:
     """Train a CVAE on the dataset in ``data`` for ``env_id``; write the model folder ``out``.
 
     Args:
@@ -148,6 +153,8 @@ def train_model(env_id: str | None, data, out, *, dependent: int = 1, recon_weig
         recon_weights: per-dimension weights, or ``"auto"`` (:func:`default_recon_weights`).
         grid_cnn: encode the occupancy grid at the end of the condition with a small CNN.
         progress: show a progress bar.
+        condition: ``"vector"``, the env's conditioning vector as the dataset stores it, or ``"boxes"``: its
+            occupancy grid replaced by the problem's boxes as a set (:func:`lsd.box_conditions.box_condition_rows`).
         **train_settings: the remaining :class:`TrainConfig` fields (``steps``, ``beta``, ...).
 
     Raises:
@@ -156,6 +163,10 @@ def train_model(env_id: str | None, data, out, *, dependent: int = 1, recon_weig
     """
     out = check_output_dir(out, "out")
     settings = TrainConfig(**train_settings)  # every setting checked before the data are read
+    if condition not in CONDITIONS:
+        raise InvalidInput("condition", f"one of {list(CONDITIONS)}", condition)
+    if condition == "boxes" and grid_cnn:
+        raise InvalidInput("grid_cnn", "False with condition 'boxes' (the boxes replace the grid)", grid_cnn)
     folders = [data] if isinstance(data, (str, os.PathLike)) else list(data)
     if not folders:
         raise InvalidInput("data", "one dataset folder or more", data)
@@ -177,6 +188,10 @@ def train_model(env_id: str | None, data, out, *, dependent: int = 1, recon_weig
         if loaded and x.shape[1] != loaded[0][0].shape[1]:
             raise DatasetError(f"{folder}: states of {x.shape[1]} values; {folders[0]} has {loaded[0][0].shape[1]}")
         loaded.append((x, y, meta))
+    record = None
+    if condition == "boxes":
+        ys, record = box_condition_rows(env, [(f, y, m) for f, (_, y, m) in zip(folders, loaded)])
+        loaded = [(x, yb, m) for (x, _, m), yb in zip(loaded, ys)]
     x, y, group, n_val = union_of_datasets(loaded, settings.val_fraction)  # whole problems held out
     if x.shape[0] < 10:
         raise DatasetError(f"{', '.join(map(os.fspath, folders))}: expected at least 10 rows to train on, "
@@ -206,11 +221,14 @@ def train_model(env_id: str | None, data, out, *, dependent: int = 1, recon_weig
         if occ is None:
             raise InvalidInput("grid_cnn", "an env whose conditioning ends with an occupancy grid", env_id)
         grid_shape = tuple(np.asarray(occ).shape)
-    config = dataclasses.replace(settings, recon_weights=recon_weights, grid_shape=grid_shape)
+    set_shape = None if record is None else (record["max_boxes"], 2 * record["box_dim"] + 1)
+    config = dataclasses.replace(settings, recon_weights=recon_weights, grid_shape=grid_shape, set_shape=set_shape)
     (out / "checkpoints").mkdir(parents=True, exist_ok=True)
     hashes = [m["dataset_sha256"] for _, _, m in loaded]
     metadata = {"env_id": env_id, "dependent": dependent, "rows": int(x.shape[0]), "val_split": VAL_SPLIT,
                 "held_out_rows": n_val}
+    if record is not None:
+        metadata["condition"] = record
     if len(loaded) == 1:
         metadata.update(data_manifest_hash=hashes[0], data_dir=os.fspath(folders[0]))
     else:  # the union's identity: the sha256 of its datasets' hashes, one per line, in the given order

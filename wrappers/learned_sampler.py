@@ -32,6 +32,7 @@ from planners.core.problem import PlanningProblem
 from planners.core.validation import RngLike, positive_int
 from planners.errors import InvalidInput
 from planners.samplers.base import Sampler, rejection_fill
+from wrappers.obstacle_sets import model_condition
 
 
 class LearnedSampler(Sampler):
@@ -41,7 +42,9 @@ class LearnedSampler(Sampler):
         model: a :class:`wrappers.learning.cvae.CVAE` (anything with ``x_dim``, ``y_dim`` and
             ``sample_numpy(y, n, rng)``; a model with ``conditioned(y)``, as the CVAE, is asked
             for its decoder for this condition once, and draws come from that).
-        conditioning: the problem's conditioning vector y, shape (y_dim,).
+        conditioning: the problem's conditioning vector y, shape (y_dim,); for a model whose condition is the
+            obstacles' set (``model.condition``), the env's vector, which
+            :func:`wrappers.obstacle_sets.model_condition` turns into it with the problem's boxes.
         problem: the planning problem (bounds and validity for rejection).
         rng: seed or Generator for z.
         dependent: states per model row (1, or k for dependent sample sets).
@@ -55,7 +58,7 @@ class LearnedSampler(Sampler):
                  max_rounds: int = 50, max_draws_factor: int = 200):
         super().__init__(rng)
         self.dependent = positive_int(dependent, "dependent")
-        y = np.asarray(conditioning, dtype=np.float32)
+        y = model_condition(model, conditioning, problem)
         if y.shape != (model.y_dim,):
             raise InvalidInput("conditioning", f"a vector of shape ({model.y_dim},) (the model's y_dim)", f"shape {y.shape}")
         if not np.all(np.isfinite(y)):

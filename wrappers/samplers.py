@@ -52,6 +52,7 @@ from lsd_envs.registration import ENV_FAMILIES, env_family, same_family
 from planners.errors import InvalidInput, ModelFileError
 from planners.samplers import MixtureSampler, Sampler
 from planners.samplers.registry import SAMPLERS
+from wrappers.obstacle_sets import model_condition
 
 __all__ = ["GUARD_AUTO", "RESOURCES", "SAMPLER_KINDS", "SamplerKind", "SamplerSpec", "SpecParameter", "cached_model",
            "check_model_dir", "check_model_for_env", "files_stamp", "make_sampler", "register_sampler_kind",
@@ -337,7 +338,12 @@ def check_model_for_env(model, env, metadata: dict | None = None, source: str = 
     base = env.unwrapped
     if base.problem is None:
         return
-    y = base.conditioning_vector()
+    try:
+        y = model_condition(model, base.conditioning_vector(), base.problem)
+    except InvalidInput as err:
+        kind = (getattr(model, "condition", None) or {}).get("kind")
+        raise ModelFileError(f"{source}: the model's condition ({kind!r}) cannot be built for "
+                             f"{env_id or type(base).__name__}'s problems: {err}") from None
     if model.y_dim != y.size:
         raise ModelFileError(f"{source}: the model takes conditions of {model.y_dim} values; "
                              f"{env_id or type(base).__name__} gives {y.size}")

@@ -41,6 +41,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--recon-weights", default="auto",
                         help="per-dimension weights, or 'auto' (velocities 0.5 for dynamical systems, as the reference)")
     parser.add_argument("--grid-cnn", action="store_true", help="encode the occupancy grid with a small CNN")
+    parser.add_argument("--condition", choices=("vector", "boxes"), default="vector",
+                        help="the condition: the env's conditioning vector (default), or 'boxes': its occupancy grid "
+                             "replaced by the problem's exact boxes as a set, encoded by a DeepSets encoder (box "
+                             "worlds: Geometric2D/3D)")
     parser.add_argument("--dependent", type=int, default=1, metavar="K",
                         help="dependent sample sets: K consecutive states per row (default 1)")
     parser.add_argument("--seed", type=int, default=0)
@@ -65,7 +69,8 @@ def run(args) -> int:
     recon = "auto" if args.recon_weights == "auto" else float_list(args.recon_weights, "--recon-weights")
     data = args.data[0] if len(args.data) == 1 else args.data
     result = train_model(args.env, data, args.out, dependent=args.dependent, recon_weights=recon,
-                         grid_cnn=args.grid_cnn, progress=not args.no_progress, steps=args.steps,
+                         grid_cnn=args.grid_cnn, condition=args.condition, progress=not args.no_progress,
+                         steps=args.steps,
                          batch_size=args.batch_size, lr=args.lr, beta=args.beta, latent_dim=args.latent_dim,
                          hidden=int_list(args.hidden, "--hidden"), dropout=args.dropout, seed=args.seed,
                          val_fraction=args.val_fraction, checkpoint_every=args.checkpoint_every,

@@ -54,6 +54,10 @@ class TrainConfig:
             with a small CNN (see :class:`wrappers.learning.cvae.CVAE`); None = plain MLP.
         grid_channels: convolution channels of the grid encoder.
         grid_features: number of grid features.
+        set_shape: ``(K, F)`` of a padded set at the end of ``y`` (K slots of F values, the last of each a
+            mask) to encode with a DeepSets encoder (see :class:`wrappers.learning.cvae.CVAE`); None = no set.
+        set_hidden: hidden widths of the set encoder's per-element MLP.
+        set_features: number of set features.
         num_threads: torch intra-op threads during training (restored after);
             None = leave torch's setting. One thread is often as fast for small
             models and far steadier on a busy machine. Bit-for-bit resumption
@@ -88,6 +92,9 @@ class TrainConfig:
     grid_shape: tuple[int, ...] | None = None
     grid_channels: tuple[int, ...] = (8, 16)
     grid_features: int = 32
+    set_shape: tuple[int, ...] | None = None
+    set_hidden: tuple[int, ...] = (64, 64)
+    set_features: int = 32
     num_threads: int | None = None
     early_stopping: int | None = None
 
@@ -155,6 +162,13 @@ class TrainConfig:
             self.grid_shape = int_tuple(self.grid_shape, "grid_shape")
         self.grid_channels = int_tuple(self.grid_channels, "grid_channels")
         self.grid_features = positive_int(self.grid_features, "grid_features")
+        if self.set_shape is not None:
+            self.set_shape = int_tuple(self.set_shape, "set_shape")
+            if self.grid_shape is not None:
+                raise InvalidInput("set_shape", "None with a grid_shape (one encoder of the condition's tail)",
+                                   self.set_shape)
+        self.set_hidden = int_tuple(self.set_hidden, "set_hidden")
+        self.set_features = positive_int(self.set_features, "set_features")
         if self.num_threads is not None:
             self.num_threads = positive_int(self.num_threads, "num_threads")
         if self.early_stopping is not None:
@@ -164,8 +178,11 @@ class TrainConfig:
                                    self.early_stopping)
 
     def record(self) -> dict:
-        """JSON-friendly dictionary (tuples as lists)."""
+        """JSON-friendly dictionary (tuples as lists); the set encoder's fields only where there is a set."""
         out = dataclasses.asdict(self)
+        if self.set_shape is None:
+            for key in ("set_shape", "set_hidden", "set_features"):
+                del out[key]
         return {k: list(v) if isinstance(v, tuple) else v for k, v in out.items()}
 
     @classmethod

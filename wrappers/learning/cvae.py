@@ -12,7 +12,10 @@ Architecture (the authors' public narrow-passage notebook)::
 
 ``c(y)`` is ``y`` itself, or, with ``grid_shape`` set, ``y`` whose trailing
 occupancy-grid entries are replaced by the features of a small convolutional
-network (shared by encoder and decoder).
+network (shared by encoder and decoder), or, with ``set_shape`` set, ``y`` whose
+trailing entries are a padded set (the obstacles' boxes, say) replaced by the
+features of a DeepSets encoder (:class:`~wrappers.learning.layers.SetEncoder`,
+shared likewise).
 
 Units and normalisation: ``x`` and ``y`` are standardised with a mean and std
 computed from training data (:meth:`CVAE.fit_normalization`); the statistics are
@@ -71,13 +74,14 @@ except ImportError:  # pragma: no cover - exercised only without torch
     raise MissingDependency("torch", "learn", "wrappers.learning.cvae (the conditional VAE)") from None
 
 from wrappers.learning.decoder import ConditionedDecoder, decode_parts
-from wrappers.learning.layers import GridEncoder, cvae_parameters, int_tuple, mlp
+from wrappers.learning.layers import GridEncoder, SetEncoder, cvae_parameters, int_tuple, mlp
 from wrappers.learning.loss import DEFAULT_BETA
 
 __all__ = [
     "CVAE",
     "ConditionedDecoder",
     "GridEncoder",
+    "SetEncoder",
     "DEFAULT_BETA",
     "REFERENCE_RECON_WEIGHTS",
     "STD_FLOOR",
@@ -104,6 +108,13 @@ class CVAE(nn.Module):
             whose features replace them. Those entries are not standardised.
         grid_channels: convolution channels of the grid encoder.
         grid_features: number of grid features.
+        set_shape: if given, ``(K, F)``: the last ``K * F`` entries of ``y`` are a padded set of ``K``
+            elements of ``F`` values, the last of each its mask (1 present, 0 padding), encoded by a
+            :class:`SetEncoder` whose features replace them (not with ``grid_shape``). Their values are
+            standardised per feature with statistics shared by every slot (over the present elements),
+            so the encoding stays permutation-invariant; the masks are not standardised.
+        set_hidden: hidden widths of the set encoder's per-element MLP.
+        set_features: number of set features.
 
     Attributes:
         x_mean, x_std, y_mean, y_std: normalisation buffers (float32), set by
@@ -131,6 +142,9 @@ class CVAE(nn.Module):
         grid_shape: Sequence[int] | None = None,
         grid_channels: Sequence[int] = (8, 16),
         grid_features: int = 32,
+        set_shape: Sequence[int] | None = None,
+        set_hidden: Sequence[int] = (64, 64),
+        set_features: int = 32,
     ):
         super().__init__()
         self.x_dim = positive_int(x_dim, "x_dim")
@@ -159,6 +173,19 @@ class CVAE(nn.Module):
                 )
             self.grid_encoder = GridEncoder(self.grid_shape, self.grid_channels, self.grid_features)
             cond_dim = self.y_dim - self.grid_size + self.grid_features
+        self.set_hidden = int_tuple(set_hidden, "set_hidden")
+        self.set_features = positive_int(set_features, "set_features")
+        self.set_shape, self.set_size, self.set_encoder = None, 0, None
+        if set_shape is not None:
+            if grid_shape is not None:
+                raise InvalidInput("set_shape", "None with a grid_shape (one encoder of the condition's tail)",
+                                   set_shape)
+            self.set_encoder = SetEncoder(set_shape, self.set_hidden, self.set_features)
+            self.set_shape = self.set_encoder.set_shape
+            self.set_size = math.prod(self.set_shape)
+            if self.set_size > self.y_dim:
+                raise InvalidInput("set_shape", f"a set of at most y_dim = {self.y_dim} values", set_shape)
+            cond_dim = self.y_dim - self.set_size + self.set_features
         self.cond_dim = cond_dim
         # refuse an architecture that cannot fit before allocating it (float32 weights, and a loaded copy)
         memory.check_memory("hidden", list(self.hidden),
@@ -172,6 +199,9 @@ class CVAE(nn.Module):
         #: per-feature (min, max) of the training conditions, arrays (y_dim,), where the training recorded them
         #: (:func:`wrappers.learning.model_io.load_model` sets it from ``config.json``); None otherwise
         self.condition_range: tuple | None = None
+        #: how the condition is built from a problem (:mod:`wrappers.obstacle_sets`): None for the env's conditioning
+        #: vector, or the record of ``metadata.condition`` (``{"kind": "boxes", ...}``) that training and loading set
+        self.condition: dict | None = None
 
     # ------------------------------------------------------------------ config
     def get_config(self) -> dict:
@@ -185,6 +215,8 @@ class CVAE(nn.Module):
             "grid_shape": None if self.grid_shape is None else list(self.grid_shape),
             "grid_channels": list(self.grid_channels),
             "grid_features": self.grid_features,
+            **({} if self.set_shape is None else {"set_shape": list(self.set_shape), "set_hidden": list(self.set_hidden),
+                                                  "set_features": self.set_features}),
         }
 
     @classmethod
@@ -192,7 +224,8 @@ class CVAE(nn.Module):
         """Build an (untrained) model from :meth:`get_config`'s dictionary."""
         if not isinstance(config, dict):
             raise InvalidInput("config", "a dict of CVAE constructor arguments", config)
-        known = {"x_dim", "y_dim", "latent_dim", "hidden", "dropout", "grid_shape", "grid_channels", "grid_features"}
+        known = {"x_dim", "y_dim", "latent_dim", "hidden", "dropout", "grid_shape", "grid_channels", "grid_features",
+                 "set_shape", "set_hidden", "set_features"}
         unknown = sorted(set(config) - known)
         if unknown:
             raise InvalidInput("config", f"only the keys {sorted(known)}", f"unknown keys {unknown}")
@@ -207,7 +240,8 @@ class CVAE(nn.Module):
 
         Columns with std ≤ :data:`STD_FLOOR` (e.g. a grid cell that is always
         free) get std 1, so they map to ``y - mean`` and never divide by ~0.
-        Grid entries (with ``grid_shape``) keep mean 0 and std 1.
+        Grid entries (with ``grid_shape``) keep mean 0 and std 1; set entries (with ``set_shape``)
+        share one mean and std per feature over the present elements of every slot, masks keep 0 and 1.
 
         Args:
             x: training states, shape (N, x_dim).
@@ -222,15 +256,29 @@ class CVAE(nn.Module):
         if self.grid_size:
             y_mean[-self.grid_size :] = 0.0
             y_std[-self.grid_size :] = 1.0
+        if self.set_size:
+            y_mean[-self.set_size :], y_std[-self.set_size :] = self._set_statistics(y[:, -self.set_size :])
         with torch.no_grad():
             for name, value in (("x_mean", x_mean), ("x_std", x_std), ("y_mean", y_mean), ("y_std", y_std)):
                 buf = self.get_buffer(name)
                 buf.copy_(torch.as_tensor(value, dtype=buf.dtype))
 
+    def _set_statistics(self, flat: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The set entries' mean and std (K * F,): one per feature over the present elements, tiled over the
+        slots; the masks' 0 and 1."""
+        k, f = self.set_shape
+        elements = flat.reshape(-1, k, f)
+        present = elements[elements[..., -1] > 0.5][:, :-1]
+        mean, std = _mean_std(present) if present.shape[0] else (np.zeros(f - 1), np.ones(f - 1))
+        return np.tile(np.r_[mean, 0.0], k), np.tile(np.r_[std, 1.0], k)
+
     # ---------------------------------------------------------------- networks
     def _cond(self, y: torch.Tensor) -> torch.Tensor:
         """Network input for raw conditions ``y`` (n, y_dim) -> (n, cond_dim)."""
         y_n = (y - self.y_mean) / self.y_std
+        if self.set_encoder is not None:
+            s = self.set_size
+            return torch.cat([y_n[:, : self.y_dim - s], self.set_encoder(y_n[:, self.y_dim - s :])], dim=1)
         if self.grid_encoder is None:
             return y_n
         g = self.grid_size

@@ -1,11 +1,14 @@
-"""Building blocks of the CVAE: MLPs, the occupancy-grid encoder, and validation of integer tuples.
+"""Building blocks of the CVAE: MLPs, the occupancy-grid encoder, the obstacle-set encoder, and validation of
+integer tuples.
 
 Example:
     >>> import torch
-    >>> from wrappers.learning.layers import GridEncoder, mlp
+    >>> from wrappers.learning.layers import GridEncoder, SetEncoder, mlp
     >>> mlp(4, (8, 8), 2, dropout=0.0)(torch.zeros(3, 4)).shape
     torch.Size([3, 2])
     >>> GridEncoder((11, 11))(torch.zeros(5, 121)).shape
+    torch.Size([5, 32])
+    >>> SetEncoder((20, 5))(torch.ones(5, 100)).shape
     torch.Size([5, 32])
 """
 
@@ -26,7 +29,7 @@ try:
 except ImportError:  # pragma: no cover - exercised only without torch
     raise MissingDependency("torch", "learn", "wrappers.learning.layers") from None
 
-__all__ = ["GridEncoder", "cvae_parameters", "int_tuple", "mlp", "mlp_parameters"]
+__all__ = ["GridEncoder", "SetEncoder", "cvae_parameters", "int_tuple", "mlp", "mlp_parameters"]
 
 
 def int_tuple(value: Any, name: str, minimum: int = 1, allow_empty: bool = False) -> tuple[int, ...]:
@@ -100,6 +103,51 @@ class GridEncoder(nn.Module):
         """Features of flattened grids, shape (n, prod(grid_shape)) -> (n, features)."""
         h = self.conv(grid.reshape(grid.shape[0], 1, *self.grid_shape))
         return self.proj(h.flatten(1))
+
+
+class SetEncoder(nn.Module):
+    """DeepSets encoder of a padded set, flattened: permutation-invariant, blind to its padding.
+
+    The input holds ``K`` elements of ``F`` values each (C-ordered, element by element); the last value of
+    an element is its mask, 1 for an element and 0 for padding. Each element's first ``F - 1`` values go
+    through the same MLP (``hidden`` widths, ReLU, then ``features`` outputs with ReLU); the masked mean and
+    the masked sum of those over the present elements, side by side, go through a linear layer with ReLU
+    to ``features`` outputs. Reordering the elements, or adding padded ones (whatever their values),
+    leaves the output unchanged (up to float rounding of the sums).
+
+    Args:
+        set_shape: ``(K, F)``: slots and values per slot (the mask included, so ``F >= 2``).
+        hidden: hidden widths of the per-element MLP.
+        features: number of output features.
+
+    Example:
+        >>> import torch
+        >>> enc = SetEncoder((3, 3), hidden=(8,), features=4)
+        >>> a = torch.tensor([[0.1, 0.2, 1.0, 0.5, 0.6, 1.0, 9.0, 9.0, 0.0]])   # two elements, one padded slot
+        >>> b = torch.tensor([[0.5, 0.6, 1.0, 0.0, 0.0, 0.0, 0.1, 0.2, 1.0]])   # the same set, reordered
+        >>> bool(torch.allclose(enc(a), enc(b)))
+        True
+    """
+
+    def __init__(self, set_shape: Sequence[int], hidden: Sequence[int] = (64, 64), features: int = 32):
+        super().__init__()
+        self.set_shape = int_tuple(set_shape, "set_shape")
+        if len(self.set_shape) != 2 or self.set_shape[1] < 2:
+            raise InvalidInput("set_shape", "(K, F): K slots of F >= 2 values each, the last a mask", set_shape)
+        self.hidden = int_tuple(hidden, "set_hidden")
+        self.features = positive_int(features, "set_features")
+        self.element = nn.Sequential(mlp(self.set_shape[1] - 1, self.hidden, self.features, 0.0), nn.ReLU())
+        self.pool = nn.Sequential(nn.Linear(2 * self.features, self.features), nn.ReLU())
+
+    def forward(self, flat: torch.Tensor) -> torch.Tensor:
+        """Features of flattened padded sets, shape (n, K * F) -> (n, features)."""
+        elements = flat.reshape(flat.shape[0], -1, self.set_shape[1])
+        present = (elements[..., -1:] > 0.5).to(flat.dtype)  # (n, K, 1)
+        h = self.element(elements[..., :-1])
+        h = torch.where(present > 0, h, torch.zeros_like(h))  # padded slots count for nothing, whatever they hold
+        total = h.sum(dim=1)
+        mean = total / present.sum(dim=1).clamp(min=1.0)
+        return self.pool(torch.cat([mean, total], dim=1))
 
 
 def mlp_parameters(n_in: int, hidden: Sequence[int], n_out: int) -> int:

@@ -266,8 +266,26 @@ def load_model(directory: str | os.PathLike, device: str = "cpu") -> tuple[CVAE,
     model.eval()
     check_samples(model, path)
     model.condition_range = read_condition_range(config, model.y_dim, cfg_path)
+    model.condition = _read_condition(config, model, cfg_path)
     model.to(device)
     return model, config
+
+
+def _read_condition(config: dict, model: CVAE, path) -> dict | None:
+    """``metadata.condition`` (:func:`wrappers.obstacle_sets.read_condition`), checked against the model's set encoder."""
+    from wrappers.obstacle_sets import read_condition
+
+    meta = config.get("metadata") if isinstance(config.get("metadata"), dict) else {}
+    try:
+        record = read_condition(meta.get("condition"), model.y_dim)
+    except InvalidInput as err:
+        raise ModelFileError(f"{path}: {err}") from None
+    if record is not None:
+        slots = (int(record["max_boxes"]), 2 * int(record["box_dim"]) + 1)
+        if model.set_shape != slots:
+            raise ModelFileError(f"{path}: field 'metadata.condition' is a set of {slots[0]} boxes of {slots[1]} "
+                                 f"values, the architecture's set_shape is {model.set_shape}")
+    return record
 
 
 def read_condition_range(config: dict, y_dim: int, path: str | os.PathLike = "config.json"):

@@ -234,6 +234,7 @@ class _EarlyStopping:
 def _check_compatible(record: dict, config: TrainConfig, data_sha: str, path: Path, n_val: int | None = None) -> None:
     saved = record["config"]
     now = config.record()
+    now.update({key: None for key in saved if key not in now})  # the set encoder's fields, where this run has none
     for key, value in now.items():
         if key in _RESUMABLE_CHANGES:
             continue
@@ -355,6 +356,7 @@ def _train(x, y, config: TrainConfig, out_dir, progress: bool, resume: bool, met
     model = CVAE(
         x_dim, y_dim, config.latent_dim, config.hidden, config.dropout,
         grid_shape=config.grid_shape, grid_channels=config.grid_channels, grid_features=config.grid_features,
+        set_shape=config.set_shape, set_hidden=config.set_hidden, set_features=config.set_features,
     )
     memory.check_memory("batch_size", config.batch_size,
                         config.memory_estimate(x_dim, y_dim, model.cond_dim, n_total)[1])
@@ -468,6 +470,7 @@ def _train(x, y, config: TrainConfig, out_dir, progress: bool, resume: bool, met
         stopping = {k: v for k, v in stopper.record().items() if k != "evaluations_since_best"}
     ranges = condition_range(y[:n_train])
     model.condition_range = (np.asarray(ranges["min"]), np.asarray(ranges["max"]))
+    model.condition = (metadata or {}).get("condition")
     final = _metrics(model, held, fit, config, weights, device)
     final_train = {k: final.pop(k) for k in list(final) if k.startswith("train_eval_")}
     result = TrainResult(model=model, history=history, final=final, wall_time=time.perf_counter() - t0,
