@@ -360,14 +360,15 @@ def _generate(config: GenerateConfig, directory: Path, settings: dict, first, pr
     n_shards = -(-config.n_problems // config.shard_size)
     if manifest is None:
         manifest = new_manifest(settings, first, n_shards)
-        if "phases" in settings:
+        if settings.get("phases") == "bottleneck":
+            manifest["recipe"] += (f"; phases bottleneck: instead, the {config.states_per_problem} least-clearance "
+                                   f"(lsd.clearance) of {BOTTLENECK_CANDIDATES * config.states_per_problem} states "
+                                   "spread so, in phase order")
+        elif "phases" in settings:
             k = settings["dependent"]
             manifest["recipe"] += (f"; dependent sets of {k} states, phases {settings['phases']}"
                                    + (f": set j of S at (i + (j + 1/2) / S) / {k}, i < {k} (S = "
-                                      f"{config.states_per_problem // k})" if settings["phases"] == "spread" else "")
-                                   + (f": the {config.states_per_problem} least-clearance (lsd.clearance) of "
-                                      f"{BOTTLENECK_CANDIDATES * config.states_per_problem} even candidates, in phase "
-                                      "order" if settings["phases"] == "bottleneck" else ""))
+                                      f"{config.states_per_problem // k})" if settings["phases"] == "spread" else ""))
         if config.source == "drivers":
             placement = (f"dependent sets of {settings['dependent']} states, phases {settings['phases']}"
                          if "phases" in settings else "even phases, ends included")
