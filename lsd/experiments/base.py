@@ -99,6 +99,8 @@ class Run:
         budgets_by_version: budgets of the full run on other env versions (:func:`for_version`), where they
             differ from ``budgets``.
         problems_by_version: problems of the full run on other env versions, where they differ from ``problems``.
+        versions: the env versions the run belongs to (None: every one); :func:`for_version` drops it elsewhere.
+        models_by_version: the shipped model on other env versions, where it is not ``MODEL_version``.
     """
 
     name: str
@@ -112,6 +114,8 @@ class Run:
     quick_problems: int = 2
     budgets_by_version: dict[str, tuple[int, ...]] = field(default_factory=dict)
     problems_by_version: dict[str, int] = field(default_factory=dict)
+    versions: tuple[str, ...] | None = None
+    models_by_version: dict[str, str] = field(default_factory=dict)
 
     def config(self, out: Path, quick: bool, workers: int, references: Path | None = None) -> EvalConfig:
         model = None if self.model is None else str(shipped_model_dir(self.model))
@@ -193,6 +197,7 @@ class Experiment:
         convergence: draw ``convergence-<run>.png`` for each run (off where the paper's figure is a table over
             many runs of two budgets each, as in the maze experiment).
         env_version: the version of the runs' env ids (:func:`for_version`); figures get it as ``env_version``.
+        notes_by_version: ``notes`` on other env versions, where they differ.
     """
 
     name: str
@@ -206,6 +211,7 @@ class Experiment:
     tables: Callable[[dict[str, list[dict]]], str] | None = None
     convergence: bool = True
     env_version: str = "v0"
+    notes_by_version: dict[str, tuple[str, ...]] = field(default_factory=dict)
 
 
 def for_version(experiment: Experiment, version: str) -> Experiment:
@@ -218,14 +224,18 @@ def for_version(experiment: Experiment, version: str) -> Experiment:
         raise InvalidInput("env_version", f"one of {list(ENV_VERSIONS)}", version)
     if version == experiment.env_version:
         return experiment
-    runs = tuple(replace(run, env_id=versioned_env(run.env_id, version), model=versioned_model(run.model, version),
+    runs = tuple(replace(run, env_id=versioned_env(run.env_id, version),
+                         model=run.models_by_version.get(version, versioned_model(run.model, version)),
                          budgets=run.budgets_by_version.get(version, run.budgets),
                          problems=run.problems_by_version.get(version, run.problems))
-                 for run in experiment.runs)
+                 for run in experiment.runs if run.versions is None or version in run.versions)
+    kept = {run.name for run in runs}
+    cost_groups = tuple(tuple(name for name in group if name in kept) for group in experiment.cost_groups)
     figures = experiment.figures
     if figures is not None:
         figures = functools.partial(getattr(figures, "func", figures), env_version=version)
-    return replace(experiment, runs=runs, figures=figures, env_version=version)
+    return replace(experiment, runs=runs, figures=figures, env_version=version, cost_groups=cost_groups,
+                   notes=experiment.notes_by_version.get(version, experiment.notes))
 
 
 def unregistered_envs(experiment: Experiment) -> list[str]:

@@ -92,13 +92,15 @@ def test_an_experiment_on_v1_runs_on_the_v1_ids_and_prints_their_trivial_share(t
 
 
 def test_a_v0_model_whose_conditioning_differs_is_refused_on_v1_before_any_work(tmp_path):
-    from lsd.experiments import EXPERIMENTS, run_experiment
+    from lsd.experiments import EXPERIMENTS, Experiment, Run, run_experiment
     from lsd.experiments.base import for_version, versioned_model
     from planners.errors import InvalidInput
 
-    # the MultiRobot3 models take 157 conditioning values; MultiRobot3-v1 gives 141 (its boxes are fewer)
+    # the v0 MultiRobot3 models take 157 conditioning values; MultiRobot3-v1 gives 141 (its boxes are fewer);
+    # rounds 2-3 have no v1 version
+    runs = (Run("round2", "lsd/MultiRobot3-v0", ("learned:0.5",), (50,), model="multirobot3_round2"),)
     with pytest.raises(InvalidInput, match="157 values; lsd/MultiRobot3-v1 gives 141"):
-        run_experiment(for_version(EXPERIMENTS["iterative-retraining"], "v1"), tmp_path / "out", quick=True,
+        run_experiment(for_version(Experiment("t", "Fig. 0", "test", runs), "v1"), tmp_path / "out", quick=True,
                        progress=False)
     assert not (tmp_path / "out").exists()
     # a v1 model where one ships, else the v0 model where the conditioning agrees (checked when run)

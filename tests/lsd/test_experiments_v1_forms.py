@@ -117,17 +117,22 @@ def test_the_dependent_sets_on_v1_use_the_pair_trained_on_the_same_spread_v1_dat
     assert "`narrow_passage_dependent_v1`: spread, 48 states per plan" in " ".join(v1.notes)
 
 
-def test_the_models_declared_refused_on_v1_are_refused_and_the_list_and_the_run_say_why(tmp_path, capsys):
+def test_the_models_declared_refused_on_v1_are_refused_and_the_list_and_the_run_say_why(tmp_path, capsys,
+                                                                                        monkeypatch):
+    assert REFUSED_ON["v1"]  # MultiRobot3 rounds 2-3 have no v1 version
     for version, models in REFUSED_ON.items():
         for name in models:
             with pytest.raises(ModelFileError, match="157 values; lsd/MultiRobot3-v1 gives 141"):
                 check_model_dir(shipped_model_dir(name), versioned_env(MODELS[name], version), seed=EVALUATION_SEED)
+    # an experiment that would run one of them on v1 is listed as not yet and refused with the reason
+    runs = (Run("round2", "lsd/MultiRobot3-v0", ("learned:0.5",), (50,), model="multirobot3_round2"),)
+    monkeypatch.setitem(EXPERIMENTS, "refused-on-v1", Experiment("refused-on-v1", "Fig. 0", "test", runs))
     assert main(["experiment", "list"]) == 0
     lines = capsys.readouterr().out.splitlines()
-    after = lines[[i for i, line in enumerate(lines) if line.startswith("iterative-retraining")][0] + 1]
-    assert "--env-version v1: not yet: models refused: multirobot3 takes 157 conditioning values" in after
-    assert "issue #24" in after
-    assert main(["experiment", "iterative-retraining", "--env-version", "v1", "--out", str(tmp_path / "o"),
+    after = lines[[i for i, line in enumerate(lines) if line.startswith("refused-on-v1")][0] + 1]
+    assert "--env-version v1: not yet: models refused: multirobot3_round2 takes 157 conditioning values" in after
+    assert "no v1 version" in after
+    assert main(["experiment", "refused-on-v1", "--env-version", "v1", "--out", str(tmp_path / "o"),
                  "--quick", "--quiet"]) == 2
     err = capsys.readouterr().err
     assert "--env-version: expected models that can sample for the v1 envs" in err and "157 values" in err
