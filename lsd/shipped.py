@@ -28,15 +28,17 @@ EXPERIMENT_MODELS = {"narrow_passage_single": "lsd/NarrowPassage-v0", "narrow_pa
                      "maze_mixed": "lsd/MazeMixed-v0", **{f"multirobot3_round{i}": "lsd/MultiRobot3-v0" for i in (1, 2, 3)},
                      "geometric2d_v1": "lsd/Geometric2D-v1", "narrow_passage_single_v1": "lsd/NarrowPassage-v1",
                      "geometric3d_v1": "lsd/Geometric3D-v1",
-                     "narrow_passage_dependent_v1": "lsd/NarrowPassage-v1"}
+                     "narrow_passage_dependent_v1": "lsd/NarrowPassage-v1", "multirobot3_v1": "lsd/MultiRobot3-v1",
+                     "multirobot3_round0_v1": "lsd/MultiRobot3-v1", "multirobot3_round1_v1": "lsd/MultiRobot3-v1"}
 
 #: every shipped model: name -> env id
 MODELS = {**SHIPPED, **EXPERIMENT_MODELS}
 
 #: shipped models known not to sample for an env version's problems: version -> name -> why (``lsd experiment
 #: list`` says so; the refusal itself is the check when an experiment runs, :func:`wrappers.samplers.check_model_dir`)
-REFUSED_ON = {"v1": {name: "takes 157 conditioning values, lsd/MultiRobot3-v1 gives 141 (MultiRobot3-v1 models are "
-                           "issue #24's work)" for name in ("multirobot3", *(f"multirobot3_round{i}" for i in (1, 2, 3)))}}
+REFUSED_ON = {"v1": {name: "takes 157 conditioning values, lsd/MultiRobot3-v1 gives 141 (no v1 version: MultiRobot3-v1 "
+                           "ships rounds 0-1 as multirobot3_round0_v1, multirobot3_round1_v1)"
+                    for name in (f"multirobot3_round{i}" for i in (2, 3))}}
 
 
 def shipped_models_dir() -> Path:
