@@ -58,6 +58,7 @@ from lsd_envs.worlds.problem_io import write_json_atomic
 from planners.core.validation import positive_int, seed_int
 from planners.errors import InvalidInput
 from wrappers.learning.config import TrainConfig
+from wrappers.obstacle_sets import CONDITIONS
 
 __all__ = ["HELD_OUT_SEED", "SELECTION_FILE", "WITHIN", "Candidate", "SelectConfig", "run_selection",
            "within_fraction"]
@@ -96,7 +97,8 @@ class SelectConfig:
         betas: KL weights β of the grid.
         latents: latent sizes of the grid.
         train: the shared training settings (β and ``latent_dim`` are set per candidate).
-        dependent, recon_weights, grid_cnn: as :func:`lsd.train.train_model`.
+        dependent, recon_weights, grid_cnn, condition: as :func:`lsd.train.train_model` (``condition``
+            ``"boxes"``: every candidate conditions on the problem's boxes as a set).
         validation_seed: seed of the first validation problem (its problems must stay below 100000).
         problems: number of validation problems.
         budget: the sample budget N the candidates are judged at.
@@ -115,6 +117,7 @@ class SelectConfig:
     dependent: int = 1
     recon_weights: object = "auto"
     grid_cnn: bool = False
+    condition: str = "vector"
     validation_seed: int = 50_000
     problems: int = 50
     budget: int = 200
@@ -151,6 +154,10 @@ class SelectConfig:
         positive_int(self.large_budget, "large_budget")
         if isinstance(self.lam, bool) or not isinstance(self.lam, (int, float)) or not 0 < self.lam <= 1:
             raise InvalidInput("lam", "a learned share λ in (0, 1]", self.lam)
+        if self.condition not in CONDITIONS:
+            raise InvalidInput("condition", f"one of {list(CONDITIONS)}", self.condition)
+        if self.condition == "boxes" and self.grid_cnn:
+            raise InvalidInput("grid_cnn", "False with condition 'boxes' (the boxes replace the grid)", self.grid_cnn)
         if self.reference is not None:
             self.reference = os.fspath(self.reference)
         check_output_dir(self.out, "out")
@@ -189,7 +196,7 @@ def _data_checks(config: SelectConfig) -> str | None:
     return hashes[0] if len(hashes) == 1 else hashlib.sha256("\n".join(hashes).encode()).hexdigest()
 
 
-def _finished(model_dir: Path, settings: TrainConfig, data_hash: str | None) -> bool:
+def _finished(model_dir: Path, settings: TrainConfig, data_hash: str | None, condition: str = "vector") -> bool:
     """Whether ``model_dir`` holds a finished training with these settings on these data (else: train, or
     resume)."""
     record = model_dir / "training.json"
@@ -198,6 +205,8 @@ def _finished(model_dir: Path, settings: TrainConfig, data_hash: str | None) -> 
     saved = json.loads(record.read_text()).get("config", {})
     wanted = json.loads(json.dumps(settings.record()))
     differ = sorted(k for k in wanted if k not in _NOT_COMPARED and saved.get(k) != wanted[k])
+    if (saved.get("set_shape") is not None) != (condition == "boxes"):  # a set encoder or none
+        differ.append("condition")
     if data_hash is not None and (model_dir / "config.json").is_file():
         if json.loads((model_dir / "config.json").read_text()).get("data_manifest_hash") != data_hash:
             differ.append("data")
@@ -211,13 +220,13 @@ def _train(config: SelectConfig, candidate: Candidate, model_dir: Path, data_has
            progress: bool) -> tuple[bool, dict]:
     """Train (or keep) one candidate's model; whether it was trained now, and its training.json."""
     settings = dataclasses.replace(config.train, beta=candidate.beta, latent_dim=candidate.latent_dim)
-    trained = not _finished(model_dir, settings, data_hash)
+    trained = not _finished(model_dir, settings, data_hash, config.condition)
     if trained:
         kwargs = {f.name: getattr(settings, f.name) for f in dataclasses.fields(settings)
                   if f.name not in ("recon_weights", "grid_shape")}
         train_model(config.env_id, config.data if len(config.data) > 1 else config.data[0], model_dir,
                     dependent=config.dependent, recon_weights=config.recon_weights, grid_cnn=config.grid_cnn,
-                    progress=progress, **kwargs)
+                    condition=config.condition, progress=progress, **kwargs)
     return trained, json.loads((model_dir / "training.json").read_text())
 
 

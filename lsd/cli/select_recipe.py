@@ -70,6 +70,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     train.add_argument("--dropout", type=float, default=0.0)
     train.add_argument("--recon-weights", default="auto", help="per-dimension weights, or 'auto'")
     train.add_argument("--grid-cnn", action="store_true", help="encode the occupancy grid with a small CNN")
+    train.add_argument("--condition", choices=("vector", "boxes"), default="vector",
+                       help="the condition, as lsd train --condition (default vector; boxes: the problem's boxes "
+                            "as a set in place of the occupancy grid)")
     train.add_argument("--dependent", type=int, default=1, metavar="K", help="K consecutive states per row")
     train.add_argument("--seed", type=int, default=0)
     train.add_argument("--val-fraction", type=float, default=0.2)
@@ -96,7 +99,7 @@ def run(args) -> int:
     config = SelectConfig(
         env_id=args.env, data=args.data, out=args.out, betas=float_list(args.betas, "--betas"),
         latents=tuple(int_list(args.latents, "--latents")), train=train, dependent=args.dependent,
-        recon_weights=recon, grid_cnn=args.grid_cnn, validation_seed=args.validation_seeds,
+        recon_weights=recon, grid_cnn=args.grid_cnn, condition=args.condition, validation_seed=args.validation_seeds,
         problems=args.problems, budget=args.budget, large_budget=args.large_budget, lam=args.lam,
         reference=args.reference, planner=args.planner, planner_kwargs=planner_options(args.planner_option),
         env_kwargs=json_object(args.env_kwargs, "--env-kwargs"), workers=args.workers)

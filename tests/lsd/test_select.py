@@ -120,3 +120,23 @@ def test_held_out_seeds_are_refused(tmp_path, capsys):
                  "--validation-seeds", "100000", "--problems", "5"]) == 2
     assert "--validation-seeds: expected validation seeds below 100000" in capsys.readouterr().err
     SelectConfig(ENV, [str(tmp_path)], str(tmp_path / "o"), validation_seed=99_995, problems=5)  # 99999 is the last
+
+
+def test_candidates_can_condition_on_the_boxes(selection, tmp_path, capsys):
+    data, out = selection
+    boxes = tmp_path / "boxes"
+    assert main(["select", "--env", ENV, "--data", str(data), "--out", str(boxes), "--betas", "1e-3", "--latents", "3",
+                 "--steps", "200", "--hidden", "16", "--log-every", "100", "--checkpoint-every", "100",
+                 "--threads", "1", "--problems", "3", "--large-budget", "300", "--quiet", "--condition", "boxes"]) == 0
+    chosen = json.loads((boxes / "chosen" / "config.json").read_text())["architecture"]
+    assert chosen.get("set_shape") is not None and chosen.get("grid_shape") is None
+    assert json.loads((out / "chosen" / "config.json").read_text())["architecture"].get("set_shape") is None
+    capsys.readouterr()
+    assert _select(data, out, "--condition", "boxes") == 2  # the vector candidates' folder, asked for boxes
+    assert "condition differ" in capsys.readouterr().err
+    with pytest.raises(InvalidInput) as err:
+        SelectConfig(ENV, [str(data)], str(tmp_path / "o"), condition="discs")
+    assert err.value.field == "condition"
+    with pytest.raises(InvalidInput) as err:
+        SelectConfig(ENV, [str(data)], str(tmp_path / "o"), condition="boxes", grid_cnn=True)
+    assert err.value.field == "grid_cnn"
