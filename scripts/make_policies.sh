@@ -9,6 +9,16 @@
 #   geometric2d     SAC + HER, sparse, 16 rays, collision_penalty 5             50,000 / 118,554       3166 s
 #   narrow_gap2d    SAC + HER, sparse, 16 rays                                  15,000 / 15,000        1163 s
 #   narrow_passage  SAC + HER, sparse, rays                                     5,000 / 5,000          261 s
+#   maze_low        SAC, geodesic (grid field), γ 0.98, 16 rays                 4,000 / 12,233         463 s
+#   multirobot3     SAC, geodesic (Euclidean: no boxes), γ 0.98, penalty 5      5,000 / 5,748          1354 s
+#   chain8          SAC, geodesic (Euclidean: no boxes), γ 0.98, penalty 5      5,000 / 5,754          1351 s
+#   spacecraft      SAC, geodesic (Euclidean: no boxes), γ 0.98, penalty 5      5,000 / 5,168          1467 s
+#   lane_change     SAC, geodesic (Euclidean: no boxes), γ 0.98, penalty 5      5,000 / 5,694          1527 s
+#
+# The last five (issue #26, benchmarks/RESULTS.md section 28) were trained five at once on the 2 shared cores at a
+# load average of 13-14 (each process got ~7% of a core, ~45 SAC steps per CPU-second), validated on 20 problems
+# (seeds 50000-50019) every 4000 (maze_low) or 2500 steps; their budgets are what one session allowed and far below
+# what these systems need: each ships its best-validated policy, whatever it reaches (section 28 says what).
 #
 # SAC + HER is rl-baselines3-zoo's goal-conditioned setting (lsd.rl.config.DEFAULTS: batch 256, γ 0.95,
 # lr 1e-3, τ 0.05, [128, 128], `future` k = 4). The PPO recipe on the batched env with the geodesic reward and
@@ -23,6 +33,8 @@ DEST=${DEST:-lsd/models/policies}
 STEPS_GEO=${STEPS_GEO:-150000}
 STEPS_GAP=${STEPS_GAP:-15000}
 STEPS_NP=${STEPS_NP:-5000}
+STEPS_MAZE=${STEPS_MAZE:-12000}
+STEPS_OTHER=${STEPS_OTHER:-5000}
 STEPS_GEO_PPO=${STEPS_GEO_PPO:-1966080}
 export OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 NUMBA_NUM_THREADS=1
 
@@ -48,6 +60,19 @@ ship() {  # name: copy the run's best-validated policy into $DEST/name
 { run narrow_gap2d lsd/NarrowGap2D-v0 "$STEPS_GAP" --algo sac --her && ship narrow_gap2d; } &
 wait
 run narrow_passage lsd/NarrowPassage-v0 "$STEPS_NP" --algo sac --her && ship narrow_passage
+
+# The maze, the arm, the robots, the spacecraft and the lane change: SAC without HER on the potential-shaped
+# reward (reward_type "geodesic": MazeLow's 256² grid distance field; the goal-space Euclidean distance where the
+# world has no boxes), γ 0.98 (also the shaping's γ), a collision costing 5 steps on the four without boxes
+{ run maze_low lsd/MazeLow-v0 "$STEPS_MAZE" --algo sac --reward geodesic --gamma 0.98 --eval-every 4000 \
+    --eval-episodes 20 && ship maze_low; } &
+for spec in multirobot3:lsd/MultiRobot3-v0 chain8:lsd/Chain8-v0 spacecraft:lsd/Spacecraft-v0 \
+            lane_change:lsd/LaneChange-v0; do
+  { run "${spec%%:*}" "${spec#*:}" "$STEPS_OTHER" --algo sac --gamma 0.98 --eval-every 2500 --eval-episodes 20 \
+      --env-kwargs '{"reward_type": "geodesic", "collision": "stay", "rays": true, "collision_penalty": 5}' \
+    && ship "${spec%%:*}"; } &
+done
+wait
 
 if [[ "${PPO_GEO:-0}" == 1 ]]; then
   # PPO on the batched vector env (64 envs x 128 steps, batch 4096, 10 epochs, [128, 128], γ 0.99) with the

@@ -12,7 +12,7 @@ The planner rows are never changed.
 
 Example:
     >>> from lsd.experiments.rl_arm import rl_policy_name, three_way_table
-    >>> rl_policy_name("lsd/Geometric2D-v1"), rl_policy_name("lsd/Chain8-v0")
+    >>> rl_policy_name("lsd/Geometric2D-v1"), rl_policy_name("lsd/Geometric3D-v0")
     ('geometric2d', None)
     >>> rows = {"fmt": [{"problem": 0, "sampler": "uniform", "n_samples": 200, "success": True,
     ...                  "normalized_cost": 1.1, "time_s": 0.01, "planner": "fmt"}],

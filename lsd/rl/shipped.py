@@ -2,8 +2,9 @@
 
 Example:
     >>> from lsd.rl.shipped import SHIPPED_POLICIES, shipped_policy_dir
-    >>> sorted(SHIPPED_POLICIES)
-    ['geometric2d', 'narrow_gap2d', 'narrow_passage']
+    >>> sorted(SHIPPED_POLICIES)  # doctest: +NORMALIZE_WHITESPACE
+    ['chain8', 'geometric2d', 'lane_change', 'maze_low', 'multirobot3', 'narrow_gap2d', 'narrow_passage',
+     'spacecraft']
     >>> shipped_policy_dir("no_such_policy") is None
     True
 """
@@ -19,7 +20,9 @@ __all__ = ["SHIPPED_POLICIES", "shipped_policy_dir"]
 
 #: shipped policy folder name -> the env id it was trained for
 SHIPPED_POLICIES = {"geometric2d": "lsd/Geometric2D-v0", "narrow_gap2d": "lsd/NarrowGap2D-v0",
-                    "narrow_passage": "lsd/NarrowPassage-v0"}
+                    "narrow_passage": "lsd/NarrowPassage-v0", "maze_low": "lsd/MazeLow-v0",
+                    "multirobot3": "lsd/MultiRobot3-v0", "chain8": "lsd/Chain8-v0", "spacecraft": "lsd/Spacecraft-v0",
+                    "lane_change": "lsd/LaneChange-v0"}
 
 
 def shipped_policy_dir(name: str, models: Path | None = None) -> Path | None:

@@ -33,11 +33,12 @@ def _rows(path):
 def test_policies_are_found_by_problem_and_runs_are_named_by_env():
     assert rl_policy_name("lsd/Geometric2D-v0") == rl_policy_name("lsd/Geometric2D-v1") == "geometric2d"
     assert rl_policy_name("lsd/NarrowPassage-v1") == "narrow_passage"
-    assert rl_policy_name("lsd/Chain8-v0") is None and rl_policy_name("lsd/MazeLow-v0") is None
-    assert rl_run_names(["lsd/Geometric2D-v0", "lsd/Geometric2D-v0", "lsd/Spacecraft-v0"]) == {"rl": "lsd/Geometric2D-v0"}
+    assert rl_policy_name("lsd/MazeLow-v1") == "maze_low" and rl_policy_name("lsd/Chain8-v1") == "chain8"
+    assert rl_policy_name("lsd/Geometric3D-v0") is None and rl_policy_name("lsd/MazeHigh-v0") is None  # none shipped
+    assert rl_run_names(["lsd/Geometric2D-v0", "lsd/Geometric2D-v0", "lsd/Geometric3D-v0"]) == {"rl": "lsd/Geometric2D-v0"}
     assert rl_run_names(["lsd/Geometric2D-v0", "lsd/NarrowPassage-v0"]) == {
         "rl-Geometric2D-v0": "lsd/Geometric2D-v0", "rl-NarrowPassage-v0": "lsd/NarrowPassage-v0"}
-    assert rl_run_names(["lsd/Chain8-v0"]) == {}
+    assert rl_run_names(["lsd/MazeHigh-v0"]) == {}
 
 
 def test_a_v0_policy_acts_on_v1_where_its_observation_matches_and_is_refused_elsewhere():

@@ -193,11 +193,10 @@ def test_shipped_policies_load_for_their_envs():
     from lsd.rl.shipped import SHIPPED_POLICIES, shipped_policy_dir
 
     shipped = {name: shipped_policy_dir(name) for name in SHIPPED_POLICIES}
-    assert any(shipped.values())
+    assert all(shipped.values()), [name for name, folder in shipped.items() if folder is None]  # every one registered ships
     for name, folder in shipped.items():
-        if folder is not None:
-            assert check_rl([str(folder)], SHIPPED_POLICIES[name]) == [f"rl:{load_policy(folder).algo}"]
-            assert (folder / "learning_curve.csv").is_file()
+        assert check_rl([str(folder)], SHIPPED_POLICIES[name]) == [f"rl:{load_policy(folder).algo}"]
+        assert (folder / "learning_curve.csv").is_file()
 
 
 @pytest.mark.slow
