@@ -97,7 +97,7 @@ def test_the_quick_v1_form_runs_two_rounds_and_its_claims_read_round_1(tmp_path)
     report = run_experiment(for_version(ITERATIVE_RETRAINING, "v1"), tmp_path / "out", quick=True, progress=False)
     with open(tmp_path / "out" / "results.csv", newline="") as fh:
         rows = list(csv.DictReader(fh))
-    assert {r["run"] for r in rows} == {"uniform", "uniform-5000", "round0", "round1"}
+    assert {r["run"] for r in rows} - {"rl"} == {"uniform", "uniform-5000", "round0", "round1"}  # rl: the RL arm
     assert {int(r["seed"]) for r in rows} <= set(range(EVALUATION_SEED, EVALUATION_SEED + 2))
     text = " ".join(figure for _, figure, _ in report["claims"])
     assert "round1/learned:0.5" in text and "round3" not in text
