@@ -1,0 +1,58 @@
+#!/usr/bin/env bash
+# The Chain8-v1 model (lsd/models/chain8_v1, issue #24), its validation choice and its held-out figures.
+# Run from the repository root in an environment with the project installed (`pip install -e ".[learn]"`).
+# Training seeds 0..1999 (non-trivial lsd/Chain8-v1 problems); validation 50000..50049; evaluation 100000..100099
+# (never seen in training or in the choice). Wall times: one process each, `nice -n 10`, on the shared 2-core
+# machine at load 9-15 (a process got 15-40% of a core); benchmarks/RESULTS.md section 27.
+set -euo pipefail
+export OMP_NUM_THREADS=1
+
+# Demonstrations: one uniform FMT* run at N = 1000 per problem, 50 states each, in folders of 1000 problems. A folder's
+# --problems is one of its settings (a resume must match it), so more data is another folder with the next
+# --first-seed, trained on together (`lsd train --data A B`). ~0.45 CPU-s a problem; 7% unsolved (no rows).
+lsd generate --env lsd/Chain8-v1 --problems 1000 --first-seed 0 --shard-size 250 --out data/c8v1_s0 \
+    --samples 1000 --runs 1 --workers 1 --no-progress          # 2436 s wall (~7.5 CPU-min)
+lsd generate --env lsd/Chain8-v1 --problems 1000 --first-seed 1000 --shard-size 250 --out data/c8v1_s1000 \
+    --samples 1000 --runs 1 --workers 1 --no-progress          # 2244 s wall
+# the next folders, toward the issue's 5000 (not run yet):
+#   lsd generate --env lsd/Chain8-v1 --problems 1000 --first-seed 2000 --shard-size 250 --out data/c8v1_s2000 ...
+
+# Three recipes: the v0 chain recipe (--grid-cnn, beta 1e-2, latent 3) with early stopping on the held-out problems
+# and at most 800 steps, on 1000 and on 2000 problems, and the same with dropout 0.3 on 2000 (shipped)
+TRAIN=(--env lsd/Chain8-v1 --steps 800 --lr 1e-3 --beta 1e-2 --grid-cnn --threads 1 --log-every 200 --early-stopping 2
+       --no-progress)
+lsd train --data data/c8v1_s0 --out data/models/c8v1_plain_1k "${TRAIN[@]}"                          # 366 s
+lsd train --data data/c8v1_s0 data/c8v1_s1000 --out data/models/c8v1_plain_2k "${TRAIN[@]}"          # 416 s
+lsd train --data data/c8v1_s0 data/c8v1_s1000 --out data/models/c8v1_drop_2k --dropout 0.3 "${TRAIN[@]}"  # 427 s
+
+# Validation (seeds 50000..50049): uniform and the v0 model once, each new model's learned samplers; within 5% is
+# measured against the best cost any of these runs found on the problem (RESULTS section 27)
+lsd evaluate --env lsd/Chain8-v1 --model lsd/models/chain8 --samplers uniform,learned:0.5,learned:0.9 \
+    --samples 200,1000 --problems 50 --first-seed 50000 --workers 1 --quiet --out data/c8v1_val/v0      # 1155 s
+for m in c8v1_plain_1k c8v1_plain_2k c8v1_drop_2k; do                                                  # 86-370 s each
+    lsd evaluate --env lsd/Chain8-v1 --model "data/models/$m" --samplers learned:0.5,learned:0.9 \
+        --samples 200,1000 --problems 50 --first-seed 50000 --workers 1 --quiet --out "data/c8v1_val/$m"
+done
+
+# ship the chosen one, c8v1_drop_2k (the model and its training record; checkpoints are not shipped). It learned from
+# two datasets: data_manifest.json holds both manifests and the union's hash, as config.json's data_manifest_hash
+rm -rf lsd/models/chain8_v1 && mkdir -p lsd/models/chain8_v1
+cp data/models/c8v1_drop_2k/{model.safetensors,config.json,training.json} lsd/models/chain8_v1/
+python - <<'PY'
+import hashlib, json
+manifests = [json.load(open(f"data/{d}/manifest.json")) for d in ("c8v1_s0", "c8v1_s1000")]
+hashes = [m["dataset_sha256"] for m in manifests]
+union = {"format": "lsd-demonstrations-union", "note": "the model was trained on the union of these datasets "
+         "(lsd train --data A B); data_manifest_hash = sha256 of their dataset_sha256, one per line, in order",
+         "data_manifest_hash": hashlib.sha256("\n".join(hashes).encode()).hexdigest(),
+         "problems": sum(m["counts"]["problems_total"] for m in manifests), "datasets": manifests}
+with open("lsd/models/chain8_v1/data_manifest.json", "w") as f:
+    json.dump(union, f, indent=1)
+    f.write("\n")
+PY
+
+# the held-out figures with it (EXPERIMENT_MODELS["chain8_v1"]: the v1 run uses it); the reference file
+# docs/experiments/references/Chain8-v1.json was made with uniform and the v0 model's learned:0.5 (independent of
+# this run)
+lsd experiment chain --env-version v1 --references docs/experiments/references --out docs/experiments/chain/v1 \
+    --workers 1 --overwrite                                    # 259 s
