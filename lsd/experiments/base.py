@@ -554,7 +554,7 @@ def _write_claims(experiment: Experiment, out: Path, commands, quick: bool, rows
     if claims_only:
         version = "" if experiment.env_version == "v0" else f" --env-version {experiment.env_version}"
         version += "" if references is None else f" --references {references}"
-        if rl_only:
+        if rl_only or rl_lines:  # rows an earlier --rl-only added stay said so
             text += "- The RL rows were added to this folder's results.csv by the `rl` command above (the planner rows as run).\n"
         text += (f"- The claims were measured again from this folder's results.csv (`lsd experiment {experiment.name} "
                  f"--claims-only{version}`); the figures are those of the run.\n")

@@ -152,17 +152,22 @@ def three_way_table(planner_runs: dict[str, str], rl_runs: dict[str, str], rows_
                  f"{reference}), *median time* the planning time (planners) or the rollout's wall time, inference "
                  "included (RL).", "",
                  "| arm | N | success | cost when solved | median time (s) |", "|---|---|---|---|---|"]
+        arms = []  # (run, its rows, planner label, sampler)
         for run, run_env in planner_runs.items():
             if run_env != env_id:
                 continue
             rows = rows_by_run.get(run) or []
+            planner = str(rows[0].get("planner", run)).upper() + "\\*" if rows else run
+            arms += [(run, rows, planner, sampler) for sampler in dict.fromkeys(r["sampler"] for r in rows)]
+        labels = [f"{planner} {sampler}" for _, _, planner, sampler in arms]
+        for (run, rows, _, sampler), label in zip(arms, labels):
+            if labels.count(label) > 1:  # several runs of one sampler (the maze's models): name the run
+                label = f"{label} (run {run})"
             budgets = sorted({r["n_samples"] for r in rows})
             shown = sorted({n for n in budgets if n in TABLE_BUDGETS} | set(budgets[-1:]))
-            planner = str(rows[0].get("planner", run)).upper() + "\\*" if rows else run
-            for sampler in dict.fromkeys(r["sampler"] for r in rows):
-                for n in shown:
-                    cells = _cells([r for r in rows if r["sampler"] == sampler and r["n_samples"] == n])
-                    lines.append(f"| {planner} {sampler} | {n} | " + " | ".join(cells) + " |")
+            for n in shown:
+                cells = _cells([r for r in rows if r["sampler"] == sampler and r["n_samples"] == n])
+                lines.append(f"| {label} | {n} | " + " | ".join(cells) + " |")
         for actor in dict.fromkeys(r["sampler"] for r in rl):
             cells = _cells([r for r in rl if r["sampler"] == actor])
             lines.append(f"| {actor} (rollout) | — | " + " | ".join(cells) + " |")

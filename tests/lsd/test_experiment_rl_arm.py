@@ -11,7 +11,7 @@ import pytest
 from lsd.cli import main
 from lsd.experiments import Experiment, Run, run_experiment
 from lsd.experiments.base import EVALUATION_SEED, for_version
-from lsd.experiments.rl_arm import RL_CONTROLLERS, rl_arm_rows, rl_policy_name, rl_run_names
+from lsd.experiments.rl_arm import RL_CONTROLLERS, rl_arm_rows, rl_policy_name, rl_run_names, three_way_table
 from lsd.rl.controllers import make_controller
 from lsd.rl.evaluation import check_policy_for_env, check_rl
 from lsd.rl.policy import load_policy
@@ -116,3 +116,18 @@ def test_the_rl_arm_runs_on_v1_and_at_the_command_line(tmp_path, capsys):
     assert "Three-way table, lsd/Geometric2D-v1" in (out / "claims.md").read_text()
     assert main(["experiment", "geometric", "--rl-only", "--out", str(tmp_path / "none")]) == 2  # no results.csv
     assert "results.csv" in capsys.readouterr().err
+
+
+def test_the_three_way_table_names_the_run_where_runs_share_a_sampler():
+    def row(problem, sampler, cost, planner="fmt", n=200):
+        return {"problem": problem, "sampler": sampler, "n_samples": n, "success": True, "normalized_cost": cost,
+                "time_s": 0.01, "planner": planner}
+
+    env = "lsd/MazeLow-v0"
+    rows = {"low-from-low": [row(0, "learned:0.5", 1.0)], "low-from-high": [row(0, "learned:0.5", 1.2)],
+            "low-uniform": [row(0, "uniform", 1.1)], "rl": [row(0, "rl:sac", 1.5, "rl", 0)]}
+    table = three_way_table({"low-from-low": env, "low-from-high": env, "low-uniform": env}, {"rl": env}, rows)
+    lines = [ln for ln in table.splitlines() if ln.startswith("| FMT")]
+    assert lines == ["| FMT\\* learned:0.5 (run low-from-low) | 200 | 100% (1/1) | 1.000 | 0.0100 |",
+                     "| FMT\\* learned:0.5 (run low-from-high) | 200 | 100% (1/1) | 1.200 | 0.0100 |",
+                     "| FMT\\* uniform | 200 | 100% (1/1) | 1.100 | 0.0100 |"]
