@@ -78,3 +78,6 @@ lsd reference --env lsd/MultiRobot3-v1 --problems 50 --first-seed 100000 \
 # 713 s), figures and claims against the reference
 lsd experiment iterative-retraining --env-version v1 --out docs/experiments/iterative-retraining/v1 \
     --references docs/experiments/references --workers "$WORKERS"
+# claims.md as committed: re-measured from results.csv (adds the reference file's line and command)
+lsd experiment iterative-retraining --env-version v1 --out docs/experiments/iterative-retraining/v1 --claims-only \
+    --references docs/experiments/references
