@@ -631,6 +631,22 @@ def median_time(rows: list[dict], sampler: str, n: int) -> float:
     return float(np.median(times)) if times else math.nan
 
 
+def _v1_models_paragraph(root: Path, experiments) -> list[str]:
+    """Which models the v1 runs use, for the experiments with a v1 folder: ``_v1`` ones trained on v1 problems,
+    the others the v0 models (whose conditioning v1 shares)."""
+    entries = []
+    for experiment in experiments:
+        if not (root / experiment.name / "v1" / "claims.md").is_file():
+            continue
+        models = list(dict.fromkeys(run.model for run in for_version(experiment, "v1").runs if run.model))
+        if models:
+            entries.append(f"{experiment.name}: " + ", ".join(f"`{m}`" for m in models))
+    if not entries:
+        return []
+    return ["**Models on v1.** A model named `…_v1` was trained on the v1 problems; the others are the v0 "
+            "models, run on v1 where their conditioning is the same: " + "; ".join(entries) + ".", ""]
+
+
 def write_index(root, experiments) -> Path:
     """``root/README.md``: every experiment's claims tables on one page: the v0 ones (``root/NAME/claims.md``)
     and, where they were run, the v1 ones (``root/NAME/v1/claims.md``), with a note on what v1 changes."""
@@ -652,6 +668,7 @@ def write_index(root, experiments) -> Path:
              "*time-to-quality* (the budget or median time each sampler needs for 90% solved or for within 5% on",
              "half the problems, interpolated in log N). The v0 claims were re-measured from the committed",
              "`results.csv` (`lsd experiment NAME --claims-only --out docs/experiments/NAME`).", ""]
+    parts += _v1_models_paragraph(root, experiments)
     for experiment in experiments:
         for version, folder in (("v0", root / experiment.name), ("v1", root / experiment.name / "v1")):
             path = folder / "claims.md"

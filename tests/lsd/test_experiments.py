@@ -147,3 +147,6 @@ def test_the_index_gathers_v0_and_v1_claims(tmp_path):
     assert "## geometric (paper Fig. 3)\n" in text and "## geometric (paper Fig. 3) — v1" in text
     assert text.index("V0-MARKER") < text.index("V1-MARKER") and "(geometric/v1/trees.png)" in text
     assert "**v0 and v1.**" in text and "Not run yet" in text
+    # the v1 models: only for experiments with a v1 folder, the v1 model where one ships
+    models = next(line for line in text.splitlines() if line.startswith("**Models on v1.**"))
+    assert models.endswith("geometric: `geometric2d_v1`.") and "chain" not in models
