@@ -22,6 +22,7 @@ def test_geometric3d_v1_is_registered_and_its_data_are_5000_nontrivial_training_
     assert counts["solved"] >= 5000 and counts["trivial"] == 0 and manifest["complete"]
     config = json.loads((folder / "config.json").read_text())
     assert config["data_manifest_hash"] == manifest["dataset_sha256"]
+    assert config["architecture"]["set_shape"] is not None  # it conditions on the cubes as a set (--condition boxes)
     training = json.loads((folder / "training.json").read_text())
     assert training["val_split"] == "problem" and training["held_out_rows"] > 0
     check_model_dir(folder, ENV, {}, 50000)  # the conditioning fits the env's
