@@ -440,11 +440,18 @@ def _add_rl_rows(experiment: Experiment, out: Path, rows_by_run: dict[str, list[
 
 def _merge_rl_rows(path: Path, experiment: Experiment, rows_by_run: dict[str, list[dict]]) -> None:
     """Rewrite ``path`` with its lines of every other run as they are and the RL runs' rows (in its header's
-    columns) after them, replacing RL rows it held."""
+    columns) after them, replacing RL rows it held: those of the RL runs' names, and any row of planner ``rl``
+    under another name (an RL run renamed since, e.g. ``rl`` -> ``rl-NAME`` when a second env got a policy)."""
     lines = path.read_bytes().decode().splitlines(keepends=True)
     header = next(csv.reader(io.StringIO(lines[0])))
     rl_names = set(experiment_rl_runs(experiment))
-    kept = [line for line in lines[1:] if next(csv.reader(io.StringIO(line)), [""])[-1] not in rl_names]
+    planner = header.index("planner") if "planner" in header else None
+
+    def is_rl(line: str) -> bool:
+        fields = next(csv.reader(io.StringIO(line)), [""])
+        return fields[-1] in rl_names or (planner is not None and len(fields) > planner and fields[planner] == "rl")
+
+    kept = [line for line in lines[1:] if not is_rl(line)]
     buf = io.StringIO(newline="")
     writer = csv.DictWriter(buf, fieldnames=header, lineterminator="\r\n" if lines[0].endswith("\r\n") else "\n")
     for name in experiment_rl_runs(experiment):

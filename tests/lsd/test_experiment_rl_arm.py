@@ -103,6 +103,14 @@ def test_an_experiment_adds_the_rl_arm_and_rl_only_keeps_the_planner_rows_byte_f
     assert [{**r, "time_s": ""} for r in rerun] == [{**r, "time_s": ""} for r in rl]  # deterministic rollouts
     run_experiment(_experiment(), out, quick=True, progress=False, rl_only=True)  # replaced, not added twice
     assert len(_rows(out / "results.csv")) == len(rows)
+    # RL rows under a name the experiment no longer gives its RL run (renamed since) are replaced too
+    renamed = (out / "results.csv").read_bytes().replace(b",rl\n", b",rl-Old\n").replace(b",rl\r\n", b",rl-Old\r\n")
+    assert renamed.count(b"rl-Old") == 4
+    (out / "results.csv").write_bytes(renamed)
+    run_experiment(_experiment(), out, quick=True, progress=False, rl_only=True)
+    after = _rows(out / "results.csv")
+    assert len(after) == len(rows) and not [r for r in after if r["run"] == "rl-Old"]
+    assert (out / "results.csv").read_bytes().startswith(planner_only)
     assert "The RL rows were added" in (out / "claims.md").read_text()
     again = run_experiment(_experiment(), out, quick=True, progress=False, claims_only=True)  # read back
     assert len(again["rows"]["rl"]) == 4
