@@ -209,8 +209,8 @@ def _figures(out: Path, rows_by_run, quick: bool, env_version: str = "v0") -> li
 
 ITERATIVE_RETRAINING = Experiment(
     name="iterative-retraining", figure="Figs. 14–15",
-    summary="MultiRobot3 (three discs, 6-D): the learned sampler after each of four rounds of iterative retraining "
-            "against uniform and hybrid, FMT*.",
+    summary="MultiRobot3 (three discs, 6-D): the learned sampler after each round of iterative retraining (four "
+            "on v0, two on v1) against uniform and hybrid, FMT*.",
     runs=(Run("uniform", ENV_ID, ("uniform", "hybrid"), BUDGETS, quick_budgets=(50, 100),
               problems_by_version={"v1": V1_PROBLEMS}),
           Run("uniform-5000", ENV_ID, ("uniform",), (5000,), quick_budgets=(300,), problems_by_version={"v1": V1_PROBLEMS}),
