@@ -53,7 +53,7 @@ from lsd.dataset_format import MANIFEST, load_dataset, read_manifest
 from lsd.directory_lock import DirectoryLock
 from lsd.learning_curve import plot_learning_curve
 from lsd.outputs import check_output_dir
-from lsd_envs.registration import make_env
+from lsd_envs.registration import ENV_FAMILIES, env_family, make_env
 from lsd_envs.worlds.problem_io import write_json_atomic
 from planners.core.kinodynamic import KinodynamicModel
 from planners.core.validation import positive_int
@@ -140,12 +140,20 @@ def default_recon_weights(problem, d: int, dependent: int) -> tuple[float, ...]:
     return tuple(per_state * dependent)
 
 
+def _family_text(env_id: str) -> str:
+    family = env_family(env_id)
+    return "it belongs to none" if family is None else f"{family!r}: {', '.join(ENV_FAMILIES[family])}"
+
+
 def train_model(env_id: str | None, data, out, *, dependent: int = 1, recon_weights="auto", grid_cnn: bool = False,
                 progress: bool = True, condition: str = "vector", **train_settings) -> TrainResult:
     """Train a CVAE on the dataset in ``data`` for ``env_id``; write the model folder ``out``.
 
     Args:
-        env_id: the env the dataset was made for (None: the one its manifest records).
+        env_id: the env the dataset was made for (None: the one its manifest records). A dataset of another
+            member of ``env_id``'s family (:data:`lsd_envs.registration.ENV_FAMILIES`: the same robot, bounds and
+            conditioning layout, problems drawn differently) is accepted too, e.g. the three maze complexities'
+            datasets for one model of ``lsd/MazeMixed-v1``; the config's ``data_env_ids`` records each one's env.
         data: the dataset folder (``lsd generate --out``), or several: one model on their union
             (:func:`union_of_datasets`; the config records every dataset's hash).
         out: the model folder.
@@ -158,7 +166,7 @@ def train_model(env_id: str | None, data, out, *, dependent: int = 1, recon_weig
         **train_settings: the remaining :class:`TrainConfig` fields (``steps``, ``beta``, ...).
 
     Raises:
-        DatasetError: a dataset for another env, of another condition size, or too small.
+        DatasetError: a dataset for an env of another family, of another condition size, or too small.
         InvalidInput: a bad setting.
     """
     out = check_output_dir(out, "out")
@@ -181,8 +189,9 @@ def train_model(env_id: str | None, data, out, *, dependent: int = 1, recon_weig
     loaded = []
     for folder in folders:
         x, y, meta = load_dataset(folder)
-        if meta["env_id"] != env_id:
-            raise DatasetError(f"{folder}: a dataset for {meta['env_id']}, not for {env_id}")
+        if meta["env_id"] != env_id and (env_family(env_id) is None or env_family(meta["env_id"]) != env_family(env_id)):
+            raise DatasetError(f"{folder}: a dataset for {meta['env_id']}, not for {env_id} or another env of its "
+                               f"family ({_family_text(env_id)})")
         if y.shape[1] != y_dim:
             raise DatasetError(f"{folder}: conditions of {y.shape[1]} values; {env_id} gives {y_dim}")
         if loaded and x.shape[1] != loaded[0][0].shape[1]:
@@ -227,6 +236,9 @@ def train_model(env_id: str | None, data, out, *, dependent: int = 1, recon_weig
     hashes = [m["dataset_sha256"] for _, _, m in loaded]
     metadata = {"env_id": env_id, "dependent": dependent, "rows": int(x.shape[0]), "val_split": VAL_SPLIT,
                 "held_out_rows": n_val}
+    data_env_ids = [m["env_id"] for _, _, m in loaded]
+    if any(e != env_id for e in data_env_ids):
+        metadata["data_env_ids"] = data_env_ids
     if record is not None:
         metadata["condition"] = record
     if len(loaded) == 1:

@@ -24,7 +24,9 @@ FLAGS = {"env_id": "--env", "num_threads": "--threads", "tensorboard_dir": "--te
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--env", default=None,
-                        help="environment id the dataset was made for (default: the one its manifest records)")
+                        help="environment id the dataset was made for (default: the one its manifest records); datasets "
+                             "of other members of its env family are accepted too (the maze complexities: one "
+                             "lsd/MazeMixed-v1 model)")
     parser.add_argument("--data", required=True, nargs="+", metavar="DIR",
                         help="dataset folder (lsd generate --out); several: one model on their union, the held-out "
                              "problems' rows taken from every one")

@@ -81,6 +81,29 @@ def test_train_on_two_datasets_records_both_and_holds_out_by_seed(tmp_path):
                  str(tmp_path / "m2"), "--steps", "5"]) == 2                  # another env's data: refused
 
 
+@pytest.mark.slow
+def test_train_on_datasets_of_one_env_family(tmp_path):
+    """The maze complexities' datasets make one model of lsd/MazeMixed-v1 (one family); the config says whose."""
+    import json
+
+    from lsd.generate import generate_dataset
+
+    tiny = dict(n_samples=300, runs=1, states_per_problem=5, progress=False)
+    low = generate_dataset(tmp_path / "low", "lsd/MazeLow-v1", 2, **tiny)
+    high = generate_dataset(tmp_path / "high", "lsd/MazeHigh-v1", 2, **tiny)
+    assert low["complete"] and high["complete"]
+    data = ["--data", str(tmp_path / "low"), str(tmp_path / "high")]
+    assert main(["train", "--env", "lsd/MazeMixed-v1", *data, "--out", str(tmp_path / "m"), "--steps", "5",
+                 "--hidden", "8", "--threads", "1", "--no-progress"]) == 0
+    meta = json.loads((tmp_path / "m" / "config.json").read_text())["metadata"]
+    assert meta["env_id"] == "lsd/MazeMixed-v1"
+    assert meta["data_env_ids"] == ["lsd/MazeLow-v1", "lsd/MazeHigh-v1"]
+    assert meta["data_manifest_hashes"] == [low["dataset_sha256"], high["dataset_sha256"]]
+    # a member of another family (v0 mazes are the family 'maze', not 'maze-v1'), or an env of none: refused
+    assert main(["train", "--env", "lsd/MazeMixed-v0", *data, "--out", str(tmp_path / "m0"), "--steps", "5"]) == 2
+    assert main(["train", "--env", "lsd/NarrowPassage-v0", *data, "--out", str(tmp_path / "m1"), "--steps", "5"]) == 2
+
+
 def test_train_model_needs_a_dataset(tmp_path):
     from lsd.train import train_model
     from planners.errors import InvalidInput
