@@ -29,7 +29,7 @@ import numpy as np
 
 from lsd.dataset_format import load_problems
 from planners.errors import DatasetError, InvalidInput
-from wrappers.obstacle_sets import box_condition, condition_record
+from wrappers.obstacle_sets import box_condition, condition_record, obstacle_boxes
 
 __all__ = ["box_condition_rows"]
 
@@ -65,12 +65,12 @@ def box_condition_rows(env, datasets: list) -> tuple[list[np.ndarray], dict]:
             if vector.shape != y[row].shape or not np.array_equal(vector, y[row]):
                 raise DatasetError(f"{folder}: the stored condition of problem {seed} is not the one "
                                    f"{meta['env_id']} gives for it (another env version, or a damaged dataset)")
-            if base.problem.boxes is None:
+            if obstacle_boxes(base.problem) is None:
                 raise InvalidInput("condition", "'vector' for an env whose problems have no box obstacles "
                                    "('boxes' is their set)", f"'boxes' for {meta['env_id']}")
             per.append((vector, base.problem))
         problems.append((inverse, per))
-    max_boxes = max([1, *(p.boxes.count for _, per in problems for _, p in per)])
+    max_boxes = max([1, *(len(obstacle_boxes(p)[0]) for _, per in problems for _, p in per)])
     ys = []
     for (_, y, _), (inverse, per) in zip(datasets, problems):
         table = np.array([box_condition(vector, problem, max_boxes) for vector, problem in per], dtype=np.float32)

@@ -30,7 +30,7 @@ from planners.core.validation import positive_int
 from planners.errors import InvalidInput
 
 __all__ = ["CONDITIONS", "box_condition", "box_set", "condition_record", "grid_size", "model_condition",
-           "read_condition"]
+           "obstacle_boxes", "read_condition"]
 
 #: the condition kinds: the env's conditioning vector as it is, or its grid replaced by the boxes' set
 CONDITIONS = ("vector", "boxes")
@@ -42,6 +42,25 @@ def grid_size(problem) -> int:
     return 0 if occ is None else int(np.asarray(occ).size)
 
 
+def obstacle_boxes(problem) -> tuple[np.ndarray, np.ndarray] | None:
+    """The problem's box obstacles as ``(lo, hi)``, each (m, k); None for a problem without boxes.
+
+    A problem's ``boxes`` (boxes in its state coordinates) come first; a problem without them whose
+    ``scene`` has a ``workspace`` and its ``boxes`` as (m, 2, k) corners (obstacles in a workspace the
+    state moves a body through, as the chain's cubes around its links) gives those.
+    """
+    if problem.boxes is not None:
+        return np.asarray(problem.boxes.lo), np.asarray(problem.boxes.hi)
+    scene = getattr(problem, "scene", None)
+    if not isinstance(scene, dict) or "workspace" not in scene or scene.get("boxes") is None:
+        return None
+    corners = np.asarray(scene["boxes"], dtype=np.float64)
+    if corners.ndim != 3 or corners.shape[1] != 2:
+        raise InvalidInput("problem.scene['boxes']", "(m, 2, k) box corners (lo, hi per box)",
+                           f"shape {corners.shape}")
+    return corners[:, 0], corners[:, 1]
+
+
 def box_set(problem, max_boxes: int) -> np.ndarray:
     """The problem's boxes as a padded set, (max_boxes, 2k + 1) float32: ``[lo, hi, 1]`` per box, zeros after.
 
@@ -49,11 +68,11 @@ def box_set(problem, max_boxes: int) -> np.ndarray:
         InvalidInput: a problem without boxes, or with more than ``max_boxes``.
     """
     max_boxes = positive_int(max_boxes, "max_boxes")
-    boxes = problem.boxes
+    boxes = obstacle_boxes(problem)
     if boxes is None:
         raise InvalidInput("problem.boxes", "box obstacles (the 'boxes' condition is their set)",
                            f"a problem without boxes ({problem.name or type(problem).__name__})")
-    lo, hi = np.asarray(boxes.lo), np.asarray(boxes.hi)
+    lo, hi = boxes
     n, k = lo.shape
     if n > max_boxes:
         raise InvalidInput("problem.boxes", f"at most {max_boxes} boxes (the model's set slots)", f"{n} boxes")
@@ -81,7 +100,8 @@ def box_condition(conditioning, problem, max_boxes: int) -> np.ndarray:
 def condition_record(conditioning, problem, max_boxes: int) -> dict:
     """What a ``boxes`` model stores as ``metadata.condition``: how to build its condition from a problem."""
     y = np.asarray(conditioning).ravel()
-    k = 0 if problem.boxes is None else int(np.asarray(problem.boxes.lo).shape[1])
+    boxes = obstacle_boxes(problem)
+    k = 0 if boxes is None else int(boxes[0].shape[1])
     return {"kind": "boxes", "max_boxes": positive_int(max_boxes, "max_boxes"), "box_dim": k,
             "vector_dim": int(y.size), "grid_size": grid_size(problem),
             "element": f"lo ({k}), hi ({k}), mask (1 = box, 0 = empty slot)"}
@@ -128,7 +148,8 @@ def model_condition(model, conditioning, problem) -> np.ndarray:
         raise InvalidInput("conditioning", f"the env's conditioning vector of {record['vector_dim']} values (the "
                            f"model's 'boxes' condition replaces its {record['grid_size']}-cell grid with the "
                            "problem's boxes)", f"{y.size} values")
-    k = 0 if problem.boxes is None else int(np.asarray(problem.boxes.lo).shape[1])
-    if problem.boxes is not None and k != record["box_dim"]:
+    boxes = obstacle_boxes(problem)
+    k = 0 if boxes is None else int(boxes[0].shape[1])
+    if boxes is not None and k != record["box_dim"]:
         raise InvalidInput("problem.boxes", f"boxes of {record['box_dim']} coordinates (the model's)", f"{k}")
     return box_condition(y, problem, record["max_boxes"])
