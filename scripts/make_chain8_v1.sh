@@ -3,7 +3,9 @@
 # Run from the repository root in an environment with the project installed (`pip install -e ".[learn]"`).
 # Training seeds 0..1999 (non-trivial lsd/Chain8-v1 problems); validation 50000..50049; evaluation 100000..100099
 # (never seen in training or in the choice). Wall times: one process each, `nice -n 10`, on the shared 2-core
-# machine at load 9-15 (a process got 15-40% of a core); benchmarks/RESULTS.md section 27.
+# machine at load 9-15 (a process got 15-40% of a core); benchmarks/RESULTS.md section 27. Section 34 regenerated
+# the two folders (the same dataset_sha256), added seeds 2000..4999 and trained the 5000-problem candidates below
+# (bracketed wall times: one process at load ~2, about a full core); none beat the shipped model on validation.
 set -euo pipefail
 export OMP_NUM_THREADS=1
 
@@ -11,11 +13,14 @@ export OMP_NUM_THREADS=1
 # --problems is one of its settings (a resume must match it), so more data is another folder with the next
 # --first-seed, trained on together (`lsd train --data A B`). ~0.45 CPU-s a problem; 7% unsolved (no rows).
 lsd generate --env lsd/Chain8-v1 --problems 1000 --first-seed 0 --shard-size 250 --out data/c8v1_s0 \
-    --samples 1000 --runs 1 --workers 1 --no-progress          # 2436 s wall (~7.5 CPU-min)
+    --samples 1000 --runs 1 --workers 1 --no-progress          # 2436 s wall (~7.5 CPU-min) [399 s]
 lsd generate --env lsd/Chain8-v1 --problems 1000 --first-seed 1000 --shard-size 250 --out data/c8v1_s1000 \
-    --samples 1000 --runs 1 --workers 1 --no-progress          # 2244 s wall
-# the next folders, toward the issue's 5000 (not run yet):
-#   lsd generate --env lsd/Chain8-v1 --problems 1000 --first-seed 2000 --shard-size 250 --out data/c8v1_s2000 ...
+    --samples 1000 --runs 1 --workers 1 --no-progress          # 2244 s wall [365 s]
+# the next folders, to the issue's 5000 (section 34; the shipped model does not use them): [373, 370, 375 s]
+for s in 2000 3000 4000; do
+    lsd generate --env lsd/Chain8-v1 --problems 1000 --first-seed $s --shard-size 250 --out data/c8v1_s$s \
+        --samples 1000 --runs 1 --workers 1 --no-progress
+done
 
 # Three recipes: the v0 chain recipe (--grid-cnn, beta 1e-2, latent 3) with early stopping on the held-out problems
 # and at most 800 steps, on 1000 and on 2000 problems, and the same with dropout 0.3 on 2000 (shipped)
@@ -32,6 +37,37 @@ lsd evaluate --env lsd/Chain8-v1 --model lsd/models/chain8 --samplers uniform,le
 for m in c8v1_plain_1k c8v1_plain_2k c8v1_drop_2k; do                                                  # 86-370 s each
     lsd evaluate --env lsd/Chain8-v1 --model "data/models/$m" --samplers learned:0.5,learned:0.9 \
         --samples 200,1000 --problems 50 --first-seed 50000 --workers 1 --quiet --out "data/c8v1_val/$m"
+done
+
+# Section 34, the 5000 problems (not shipped: each below the shipped model's learned:0.5 within 5 % at N = 200 on the
+# validation seeds, 0.14-0.18 against 0.24; so was the shipped recipe on the same 2000 problems with another seed)
+D5=(data/c8v1_s0 data/c8v1_s1000 data/c8v1_s2000 data/c8v1_s3000 data/c8v1_s4000)
+TRAIN5=(--env lsd/Chain8-v1 --lr 1e-3 --beta 1e-2 --dropout 0.3 --threads 1 --log-every 200 --no-progress)
+lsd train --data "${D5[@]}" --out data/models/c8v1_drop_5k --grid-cnn --steps 800 --early-stopping 2 "${TRAIN5[@]}"  # [104 s]
+lsd train --data "${D5[@]}" --out data/models/c8v1_drop_5k_3k --grid-cnn --steps 3000 --early-stopping 4 \
+    "${TRAIN5[@]}"                                                                                     # [194 s]
+# the cubes as a set in place of the voxel grid (no --grid-cnn: the set replaces the grid)
+lsd train --data "${D5[@]}" --out data/models/c8v1_boxes_5k --condition boxes --steps 800 --early-stopping 2 \
+    "${TRAIN5[@]}"                                                                                     # [105 s]
+lsd train --data "${D5[@]}" --out data/models/c8v1_boxes_5k_3k --condition boxes --steps 3000 --early-stopping 4 \
+    "${TRAIN5[@]}"                                                                                     # [230 s]
+# training-seed spread: the shipped recipe again with --seed 1, 2 on the 2000 and on the 5000 problems, and boxes
+for seed in 1 2; do
+    lsd train --data data/c8v1_s0 data/c8v1_s1000 --out data/models/c8v1_drop_2k_s$seed --grid-cnn --steps 800 \
+        --early-stopping 2 --seed $seed "${TRAIN5[@]}"                                                 # [80 s]
+    lsd train --data "${D5[@]}" --out data/models/c8v1_drop_5k_s$seed --grid-cnn --steps 800 --early-stopping 2 \
+        --seed $seed "${TRAIN5[@]}"                                                                    # [92 s]
+done
+lsd train --data "${D5[@]}" --out data/models/c8v1_boxes_5k_s1 --condition boxes --steps 800 --early-stopping 2 \
+    --seed 1 "${TRAIN5[@]}"
+# validation: uniform once [25 s], the shipped model again [51 s], each candidate [50-64 s]; within 5 % is against
+# the best cost any of these runs found on the problem (their results.csv together; RESULTS section 34)
+lsd evaluate --env lsd/Chain8-v1 --samplers uniform --samples 200,1000 --problems 50 --first-seed 50000 --workers 1 \
+    --quiet --out data/c8v1_val/uniform
+for m in lsd/models/chain8_v1 data/models/c8v1_{drop_5k,drop_5k_3k,boxes_5k,boxes_5k_3k,drop_2k_s1,drop_2k_s2} \
+         data/models/c8v1_{drop_5k_s1,drop_5k_s2,boxes_5k_s1}; do
+    lsd evaluate --env lsd/Chain8-v1 --model "$m" --samplers learned:0.5,learned:0.9 --samples 200,1000 \
+        --problems 50 --first-seed 50000 --workers 1 --quiet --out "data/c8v1_val/$(basename "$m")"
 done
 
 # ship the chosen one, c8v1_drop_2k (the model and its training record; checkpoints are not shipped). It learned from
