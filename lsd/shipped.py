@@ -30,7 +30,8 @@ EXPERIMENT_MODELS = {"narrow_passage_single": "lsd/NarrowPassage-v0", "narrow_pa
                      "geometric3d_v1": "lsd/Geometric3D-v1",
                      "narrow_passage_dependent_v1": "lsd/NarrowPassage-v1", "multirobot3_v1": "lsd/MultiRobot3-v1",
                      "multirobot3_round0_v1": "lsd/MultiRobot3-v1", "multirobot3_round1_v1": "lsd/MultiRobot3-v1",
-                     "chain8_v1": "lsd/Chain8-v1"}
+                     "chain8_v1": "lsd/Chain8-v1",
+                     **{f"maze_{c}_v1": f"lsd/Maze{c.capitalize()}-v1" for c in ("low", "medium", "high", "mixed")}}
 
 #: every shipped model: name -> env id
 MODELS = {**SHIPPED, **EXPERIMENT_MODELS}

@@ -14,8 +14,9 @@ convergence figures: each run has a few budgets). Success is read at N = 100 and
 (:data:`SUCCESS_NS`: at 500, uniform already solves almost every v0 maze), and ``claims.md`` gives
 the tables of :mod:`lsd.measures`: solved at each of those budgets, within 5% of the reference at 4000
 and the paired cost against uniform at 4000, with 95% bootstrap intervals. On v1 (the ``-v1`` mazes, whose
-queries need the maze) the runs stop at :data:`V1_BUDGETS`, cost is read at N = 500, and each run has
-:data:`V1_PROBLEMS` held-out problems.
+queries need the maze) the models are the ``_v1`` ones (``maze_low_v1``, ..., trained on -v1 problems;
+``maze_mixed_v1`` on the three complexities' data together, ``scripts/make_mazes_v1.sh``), the runs stop at
+:data:`V1_BUDGETS`, cost is read at N = 500, and each run has :data:`V1_PROBLEMS` held-out problems.
 
 Example:
     >>> from lsd.experiments.maze import MAZE_GENERALIZATION, run_name
@@ -54,8 +55,8 @@ QUICK_BUDGETS = (100, 200)
 #: the budgets on v1 (``--env-version v1``): success at each, cost at the largest (N = 4000, or 1000, on 1500 runs
 #: of 100 problems did not fit a shared machine's budget)
 V1_BUDGETS = SUCCESS_NS
-#: held-out problems per run on v1 (100 did not fit either)
-V1_PROBLEMS = 50
+#: held-out problems per run on v1
+V1_PROBLEMS = 100
 #: "nearly the best": within this many points of success rate, and a paired cost at most this against every other
 #: model
 NEAR_SUCCESS, NEAR_COST = 0.03, 1.02
@@ -271,10 +272,17 @@ MAZE_GENERALIZATION = Experiment(
     notes=("The five runs on one test complexity share one reference per problem: the best cost any of them "
            "found (within 5%, and `normalized_cost` in results.csv and the figure's mean over solved problems).",
            "Each model was trained on 600 problems (seeds 0–599 of its own env; mixed: lsd/MazeMixed-v0), "
-           "demonstrations the best of 2 uniform FMT\\* runs at N = 1000: scripts/make_mazes.sh.",
-           "On v1 (`--env-version v1`, the v0 models: the mazes' conditioning is the same) the runs stop at N = 500 "
-           "(budgets 100, 200, 500) and have 50 held-out problems each (seeds 100000–100049): N = 4000 takes about "
-           "6 s a plan (2.5 CPU-hours for 1500 plans), and even N = 1000 or 100 problems did not fit a machine "
-           "shared by eight; within 5% and the paired costs are read at N = 500 instead of 4000, an early reading "
-           "of cost, and the intervals are wider than with 100 problems."),
+           "demonstrations the best of 2 uniform FMT\\* runs at N = 1000: scripts/make_mazes.sh."),
+    notes_by_version={"v1": (
+        "The five runs on one test complexity share one reference per problem: the env's independent reference "
+        "file (`--references`), or else the best cost any of them found.",
+        "On v1 (`--env-version v1`) the models are `maze_low_v1`, `maze_medium_v1`, `maze_high_v1` and "
+        "`maze_mixed_v1`: each learned from 2000 non-trivial problems of its own -v1 maze (seeds 0–1999, one "
+        "uniform FMT\\* run at N = 1000), `maze_mixed_v1` from the union of the three complexities' 6000 (a model "
+        "of lsd/MazeMixed-v1, whose problems are the three with equal probability); the recipe (a grid CNN, "
+        "256-256, dropout 0.3, β 4e-3, early stopping on the held-out problems) was chosen on MazeHigh-v1's "
+        "validation seeds 50000–50049 (`scripts/make_mazes_v1.sh`, benchmarks/RESULTS.md section 35).",
+        f"On v1 the runs stop at N = 500 (budgets 100, 200, 500; N = 4000 takes about 6 s a plan) on {V1_PROBLEMS} "
+        "held-out problems each; within 5% and the paired costs are read at N = 500 instead of 4000, an early "
+        "reading of cost.")},
 )
