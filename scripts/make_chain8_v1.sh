@@ -51,6 +51,7 @@ lsd train --data "${D5[@]}" --out data/models/c8v1_boxes_5k --condition boxes --
     "${TRAIN5[@]}"                                                                                     # [105 s]
 lsd train --data "${D5[@]}" --out data/models/c8v1_boxes_5k_3k --condition boxes --steps 3000 --early-stopping 4 \
     "${TRAIN5[@]}"                                                                                     # [230 s]
+#   (--steps 8000 with the same --early-stopping 4 stops at 3600 and keeps step 2800: the same weights [279 s])
 # training-seed spread: the shipped recipe again with --seed 1, 2 on the 2000 and on the 5000 problems, and boxes
 for seed in 1 2; do
     lsd train --data data/c8v1_s0 data/c8v1_s1000 --out data/models/c8v1_drop_2k_s$seed --grid-cnn --steps 800 \
