@@ -1,11 +1,12 @@
 #!/usr/bin/env bash
 # The Chain8-v1 model (lsd/models/chain8_v1, issue #24), its validation choice and its held-out figures.
 # Run from the repository root in an environment with the project installed (`pip install -e ".[learn]"`).
-# Training seeds 0..1999 (non-trivial lsd/Chain8-v1 problems); validation 50000..50049; evaluation 100000..100099
+# Training seeds 0..4999 (non-trivial lsd/Chain8-v1 problems); validation 50000..50049; evaluation 100000..100099
 # (never seen in training or in the choice). Wall times: one process each, `nice -n 10`, on the shared 2-core
 # machine at load 9-15 (a process got 15-40% of a core); benchmarks/RESULTS.md section 27. Section 34 regenerated
 # the two folders (the same dataset_sha256), added seeds 2000..4999 and trained the 5000-problem candidates below
-# (bracketed wall times: one process at load ~2, about a full core); none beat the shipped model on validation.
+# (bracketed wall times: one process at load ~2, about a full core); none beat section 27's model on validation,
+# and the one that tied it, with 5000 problems and the cubes as a set, ships (below).
 set -euo pipefail
 export OMP_NUM_THREADS=1
 
@@ -16,14 +17,14 @@ lsd generate --env lsd/Chain8-v1 --problems 1000 --first-seed 0 --shard-size 250
     --samples 1000 --runs 1 --workers 1 --no-progress          # 2436 s wall (~7.5 CPU-min) [399 s]
 lsd generate --env lsd/Chain8-v1 --problems 1000 --first-seed 1000 --shard-size 250 --out data/c8v1_s1000 \
     --samples 1000 --runs 1 --workers 1 --no-progress          # 2244 s wall [365 s]
-# the next folders, to the issue's 5000 (section 34; the shipped model does not use them): [373, 370, 375 s]
+# the next folders, to the issue's 5000 (section 34; the shipped model learned from all five): [373, 370, 375 s]
 for s in 2000 3000 4000; do
     lsd generate --env lsd/Chain8-v1 --problems 1000 --first-seed $s --shard-size 250 --out data/c8v1_s$s \
         --samples 1000 --runs 1 --workers 1 --no-progress
 done
 
 # Three recipes: the v0 chain recipe (--grid-cnn, beta 1e-2, latent 3) with early stopping on the held-out problems
-# and at most 800 steps, on 1000 and on 2000 problems, and the same with dropout 0.3 on 2000 (shipped)
+# and at most 800 steps, on 1000 and on 2000 problems, and the same with dropout 0.3 on 2000 (section 27's choice)
 TRAIN=(--env lsd/Chain8-v1 --steps 800 --lr 1e-3 --beta 1e-2 --grid-cnn --threads 1 --log-every 200 --early-stopping 2
        --no-progress)
 lsd train --data data/c8v1_s0 --out data/models/c8v1_plain_1k "${TRAIN[@]}"                          # 366 s
@@ -39,8 +40,8 @@ for m in c8v1_plain_1k c8v1_plain_2k c8v1_drop_2k; do                           
         --samples 200,1000 --problems 50 --first-seed 50000 --workers 1 --quiet --out "data/c8v1_val/$m"
 done
 
-# Section 34, the 5000 problems (not shipped: each below the shipped model's learned:0.5 within 5 % at N = 200 on the
-# validation seeds, 0.14-0.18 against 0.24; so was the shipped recipe on the same 2000 problems with another seed)
+# Section 34, the 5000 problems (none better than section 27's c8v1_drop_2k at learned:0.5 within 5 % at N = 200 on
+# the validation seeds, 0.12-0.18 against 0.18; boxes 5k seed 1 ties it and ships, below)
 D5=(data/c8v1_s0 data/c8v1_s1000 data/c8v1_s2000 data/c8v1_s3000 data/c8v1_s4000)
 TRAIN5=(--env lsd/Chain8-v1 --lr 1e-3 --beta 1e-2 --dropout 0.3 --threads 1 --log-every 200 --no-progress)
 lsd train --data "${D5[@]}" --out data/models/c8v1_drop_5k --grid-cnn --steps 800 --early-stopping 2 "${TRAIN5[@]}"  # [104 s]
@@ -71,13 +72,18 @@ for m in lsd/models/chain8_v1 data/models/c8v1_{drop_5k,drop_5k_3k,boxes_5k,boxe
         --problems 50 --first-seed 50000 --workers 1 --quiet --out "data/c8v1_val/$(basename "$m")"
 done
 
-# ship the chosen one, c8v1_drop_2k (the model and its training record; checkpoints are not shipped). It learned from
-# two datasets: data_manifest.json holds both manifests and the union's hash, as config.json's data_manifest_hash
+# ship c8v1_boxes_5k_s1 (the model and its training record; checkpoints are not shipped): section 34's candidates
+# tie at the selection measure (learned:0.5 within 5 % at N = 200 on seeds 50000-50049: boxes 5k seed 1 0.18, as
+# section 27's c8v1_drop_2k, 4 / 4 problems each way; on the 150 validation seeds 50000-50149 0.23 each, 15 / 15);
+# the tie is broken by the issue's other aims, which only the 5000-problem models meet: 5000 training problems and
+# held-out / training reconstruction within 1.5x (1.18x against 2.05x). It learned from five datasets:
+# data_manifest.json holds their manifests and the union's hash, as config.json's data_manifest_hash
 rm -rf lsd/models/chain8_v1 && mkdir -p lsd/models/chain8_v1
-cp data/models/c8v1_drop_2k/{model.safetensors,config.json,training.json} lsd/models/chain8_v1/
+cp data/models/c8v1_boxes_5k_s1/{model.safetensors,config.json,training.json} lsd/models/chain8_v1/
 python - <<'PY'
 import hashlib, json
-manifests = [json.load(open(f"data/{d}/manifest.json")) for d in ("c8v1_s0", "c8v1_s1000")]
+manifests = [json.load(open(f"data/{d}/manifest.json")) for d in ("c8v1_s0", "c8v1_s1000", "c8v1_s2000", "c8v1_s3000",
+                                                                   "c8v1_s4000")]
 hashes = [m["dataset_sha256"] for m in manifests]
 union = {"format": "lsd-demonstrations-union", "note": "the model was trained on the union of these datasets "
          "(lsd train --data A B); data_manifest_hash = sha256 of their dataset_sha256, one per line, in order",

@@ -38,12 +38,14 @@ def test_chain8_v1_samples_for_chain8_v1_and_learned_from_training_seeds_only():
     for m in manifests:
         assert m["complete"] and m["settings"]["env_id"] == "lsd/Chain8-v1" and m["trivial_share"] == 0
         seeds += range(m["seeds"]["first"], m["seeds"]["first"] + m["seeds"]["count"])
-    assert len(set(seeds)) == len(seeds) == union["problems"] and max(seeds) < VALIDATION_SEED
+    assert len(set(seeds)) == len(seeds) == union["problems"] >= 5000 and max(seeds) < VALIDATION_SEED
 
 
 def test_chain8_v1_records_its_training_and_held_out_reconstruction_and_its_early_stopping():
     training = json.loads((shipped_model_dir("chain8_v1") / "training.json").read_text())
     held_out, train = training["final"]["val_recon"], training["final_train"]["train_eval_recon"]
-    assert 0 < train < held_out  # measured on whole held-out problems (RESULTS section 27: 2.0x, the 1.5x aim missed)
+    assert 0 < train < held_out < 1.5 * train  # on whole held-out problems: within the 1.5x (RESULTS 34)
     assert training["val_split"] == "problem" and training["early_stopping"]["best_step"] > 0
-    assert training["config"]["grid_shape"] == [11, 11, 11] and training["config"]["early_stopping"] == 2
+    # the cubes as a set (--condition boxes: 30 slots of [lo (3), hi (3), mask]), not the 11^3 grid
+    assert training["config"]["set_shape"] == [30, 7] and training["config"]["grid_shape"] is None
+    assert training["config"]["early_stopping"] == 2
