@@ -80,5 +80,13 @@ for c in Low Medium High; do
         --samplers uniform,learned:0.5 --model "lsd/models/maze_${c,,}" --overwrite
 done
 lsd experiment maze-generalization --env-version v1 --references docs/experiments/references \
-    --out docs/experiments/maze-generalization/v1 --workers 1 --overwrite
+    --out docs/experiments/maze-generalization/v1 --workers 2 --overwrite          # 909 s at load ~4
 lsd experiment index --out docs/experiments
+# uniform further on MazeHigh-v1's held-out problems, to read samples-to-quality past the runs' N = 500 (RESULTS 35)
+lsd evaluate --env lsd/MazeHigh-v1 --samplers uniform --samples 1000,2000 --problems 100 --first-seed 100000 \
+    --reference docs/experiments/references/MazeHigh-v1.json --workers 1 --quiet --out data/maze_high_v1_uniform
+
+# the data curve of RESULTS 35 (not shipped): a third folder per complexity and the same recipe on 3000 problems
+#   lsd generate --env "lsd/Maze${c^}-v1" --problems 1000 --first-seed 2000 --shard-size 250 --out "data/mz1_${c}_s2000" \
+#       --samples 1000 --runs 1 --workers 1 --no-progress
+#   lsd train --env "lsd/Maze${c^}-v1" --data data/mz1_${c}_s{0,1000,2000} --out "data/models/mz1_${c}_3k" "${TRAIN[@]}"
