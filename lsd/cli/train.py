@@ -46,7 +46,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--condition", choices=("vector", "boxes"), default="vector",
                         help="the condition: the env's conditioning vector (default), or 'boxes': its occupancy grid "
                              "replaced by the problem's exact boxes as a set, encoded by a DeepSets encoder (box "
-                             "worlds: Geometric2D/3D)")
+                             "worlds such as Geometric2D/3D; Chain8: its workspace cubes)")
     parser.add_argument("--dependent", type=int, default=1, metavar="K",
                         help="dependent sample sets: K consecutive states per row (default 1)")
     parser.add_argument("--seed", type=int, default=0)
