@@ -50,7 +50,7 @@ def test_the_maze_experiment_stops_at_500_on_v1_and_keeps_4000_on_v0():
     assert {r.budgets for r in v1.runs} == {V1_BUDGETS} and {r.budgets for r in MAZE_GENERALIZATION.runs} == {BUDGETS}
     assert {r.problems for r in v1.runs} == {V1_PROBLEMS} and {r.problems for r in MAZE_GENERALIZATION.runs} == {100}
     assert {r.env_id for r in v1.runs} == {e.replace("-v0", "-v1") for e in TEST.values()}
-    assert {r.model for r in v1.runs} == {model for model, _ in TRAIN.values()} | {None}  # the v0 maze models
+    assert {r.model for r in v1.runs} == {f"{model}_v1" for model, _ in TRAIN.values()} | {None}  # the v1 models
 
 
 def _rows(success, cost):
